@@ -1,0 +1,14 @@
+find_package(benchmark REQUIRED)
+
+# Every benchmark binary is also a ctest in smoke mode (a few iterations), so none rots.
+function(snowglobe_add_benchmark name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE snowglobe::snowglobe benchmark::benchmark)
+  snowglobe_set_warnings(${name})
+  snowglobe_strict_fp(${name})
+  add_test(NAME ${name}.smoke COMMAND ${name} --benchmark_min_time=0.001)
+  set_tests_properties(${name}.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
+endfunction()
+
+snowglobe_add_benchmark(bench_predicates predicates/bench_predicates.cpp)
+target_link_libraries(bench_predicates PRIVATE snowglobe_test_support)

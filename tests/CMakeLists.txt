@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(snowglobe_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE snowglobe_test_support snowglobe::snowglobe GTest::gtest_main)
+  snowglobe_set_warnings(${name})
+  snowglobe_strict_fp(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+snowglobe_add_test(test_predicates predicates/test_predicates.cpp predicates/test_perturbation.cpp)
