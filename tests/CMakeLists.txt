@@ -10,3 +10,4 @@ function(snowglobe_add_test name)
 endfunction()
 
 snowglobe_add_test(test_predicates predicates/test_predicates.cpp predicates/test_perturbation.cpp)
+snowglobe_add_test(test_core core/test_delaunay.cpp core/test_point_io.cpp)

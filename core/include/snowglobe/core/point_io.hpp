@@ -1,0 +1,55 @@
+#pragma once
+// Point-set input and TetGen output.
+//
+// Input: plain text .xyz (one "x y z" per line; blank lines and '#' comments ignored;
+// extra columns are an error) and TetGen .node ("<#points> <dim=3> <#attributes>
+// <#markers 0|1>", then "<index> x y z [attributes] [marker]", indices consecutive from
+// 0 or 1). Output: TetGen .node/.ele as the TetGen manual documents them, 1-based,
+// tets positively oriented (right-handed, as TetGen writes them). Files are written to
+// a temporary name and renamed, so a failed write never leaves a partial file.
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <snowglobe/core/delaunay.hpp>
+
+namespace snowglobe::core {
+
+// A syntax or content error in an input file; the message names file and line.
+class ParseError : public std::runtime_error {
+ public:
+  ParseError(const std::string& file, std::size_t line, const std::string& what);
+  const std::string& file() const noexcept { return file_; }
+  std::size_t line() const noexcept { return line_; }
+
+ private:
+  std::string file_;
+  std::size_t line_;
+};
+
+// An I/O failure (cannot open, cannot write); the message names the file.
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PointSet {
+  std::vector<double> xyz;    // 3 per point
+  std::vector<std::size_t> line;  // source line of each point, for error messages
+  std::size_t size() const noexcept { return xyz.size() / 3; }
+};
+
+// Reads .xyz or .node (by extension; anything else is read as .xyz). Every coordinate
+// is checked admissible for the exact predicates (else ParseError naming the line).
+PointSet read_points(const std::string& path);
+
+// Writes PREFIX.node and PREFIX.ele of the finite tets; vertices not in the
+// triangulation (duplicates, removed) are left out and the rest renumbered from 1.
+void write_tetgen(const Delaunay& dt, const std::string& prefix);
+
+// Writes text to path through a temporary file and an atomic rename.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+}  // namespace snowglobe::core

@@ -1,0 +1,170 @@
+#include <snowglobe/core/point_io.hpp>
+
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string_view>
+
+#include <snowglobe/predicates/range.hpp>
+
+namespace snowglobe::core {
+
+namespace {
+
+std::string describe(const std::string& file, std::size_t line, const std::string& what) {
+  return file + ":" + std::to_string(line) + ": " + what;
+}
+
+// Whitespace-separated tokens of one line, comments removed.
+std::vector<std::string_view> tokens(std::string_view s) {
+  if (const auto hash = s.find('#'); hash != std::string_view::npos) s = s.substr(0, hash);
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r' || s[i] == ',')) ++i;
+    std::size_t j = i;
+    while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\r' && s[j] != ',') ++j;
+    if (j > i) out.push_back(s.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+double parse_double(std::string_view tok, const std::string& file, std::size_t line) {
+  double x = 0;
+  const auto [ptr, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), x);
+  if (ec != std::errc() || ptr != tok.data() + tok.size())
+    throw ParseError(file, line, "'" + std::string(tok) + "' is not a number");
+  return x;
+}
+
+long parse_long(std::string_view tok, const std::string& file, std::size_t line) {
+  long x = 0;
+  const auto [ptr, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), x);
+  if (ec != std::errc() || ptr != tok.data() + tok.size())
+    throw ParseError(file, line, "'" + std::string(tok) + "' is not an integer");
+  return x;
+}
+
+void add_point(PointSet& ps, const double p[3], const std::string& file, std::size_t line) {
+  for (int k = 0; k < 3; ++k)
+    if (!predicates::is_admissible(p[k]))
+      throw ParseError(file, line, "coordinate " + std::string(1, "xyz"[k]) + " = " + std::to_string(p[k]) +
+                                       " is outside the exact range (finite, 0 or magnitude in [2^" +
+                                       std::to_string(predicates::kMinExponent) + ", 2^" +
+                                       std::to_string(predicates::kMaxExponent) + "])");
+  ps.xyz.insert(ps.xyz.end(), p, p + 3);
+  ps.line.push_back(line);
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+ParseError::ParseError(const std::string& file, std::size_t line, const std::string& what)
+    : std::runtime_error(describe(file, line, what)), file_(file), line_(line) {}
+
+PointSet read_points(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError("cannot open '" + path + "' for reading");
+  PointSet ps;
+  std::string text;
+  std::size_t lineno = 0;
+  if (ends_with(path, ".node")) {
+    long count = -1, attributes = 0, markers = 0, expected_index = -1;
+    while (std::getline(in, text)) {
+      ++lineno;
+      const auto tok = tokens(text);
+      if (tok.empty()) continue;
+      if (count < 0) {
+        if (tok.size() < 2) throw ParseError(path, lineno, "header needs '<#points> <dimension> [<#attributes> <#markers>]'");
+        count = parse_long(tok[0], path, lineno);
+        const long dim = parse_long(tok[1], path, lineno);
+        if (tok.size() > 2) attributes = parse_long(tok[2], path, lineno);
+        if (tok.size() > 3) markers = parse_long(tok[3], path, lineno);
+        if (count < 0) throw ParseError(path, lineno, "negative point count");
+        if (dim != 3) throw ParseError(path, lineno, "dimension is " + std::to_string(dim) + ", expected 3");
+        if (attributes < 0 || markers < 0 || markers > 1)
+          throw ParseError(path, lineno, "bad attribute or marker count");
+        if (count == 0) break;
+        continue;
+      }
+      const std::size_t want = 4 + static_cast<std::size_t>(attributes + markers);
+      if (tok.size() != want)
+        throw ParseError(path, lineno, "expected " + std::to_string(want) + " fields, found " + std::to_string(tok.size()));
+      const long index = parse_long(tok[0], path, lineno);
+      if (expected_index < 0) {
+        if (index != 0 && index != 1) throw ParseError(path, lineno, "first point index must be 0 or 1");
+        expected_index = index;
+      }
+      if (index != expected_index)
+        throw ParseError(path, lineno, "point index " + std::to_string(index) + ", expected " + std::to_string(expected_index));
+      ++expected_index;
+      const double p[3] = {parse_double(tok[1], path, lineno), parse_double(tok[2], path, lineno),
+                           parse_double(tok[3], path, lineno)};
+      add_point(ps, p, path, lineno);
+      if (static_cast<long>(ps.size()) == count) break;
+    }
+    if (count < 0) throw ParseError(path, lineno, "missing header");
+    if (static_cast<long>(ps.size()) != count)
+      throw ParseError(path, lineno, "file ends after " + std::to_string(ps.size()) + " of " + std::to_string(count) + " points");
+    return ps;
+  }
+  while (std::getline(in, text)) {
+    ++lineno;
+    const auto tok = tokens(text);
+    if (tok.empty()) continue;
+    if (tok.size() != 3) throw ParseError(path, lineno, "expected 'x y z', found " + std::to_string(tok.size()) + " fields");
+    const double p[3] = {parse_double(tok[0], path, lineno), parse_double(tok[1], path, lineno),
+                         parse_double(tok[2], path, lineno)};
+    add_point(ps, p, path, lineno);
+  }
+  return ps;
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError("cannot open '" + tmp + "' for writing");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw IoError("cannot write '" + tmp + "'");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw IoError("cannot rename '" + tmp + "' to '" + path + "'");
+  }
+}
+
+void write_tetgen(const Delaunay& dt, const std::string& prefix) {
+  std::vector<std::uint32_t> number(dt.vertex_capacity(), 0);
+  std::ostringstream node, ele;
+  node.precision(17);
+  std::uint32_t n = 0;
+  for (VertexId v = 0; v < dt.vertex_capacity(); ++v)
+    if (dt.in_mesh(v)) number[v] = ++n;
+  node << n << "  3  0  0\n";
+  for (VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+    if (!dt.in_mesh(v)) continue;
+    const double* p = dt.point(v);
+    node << number[v] << "  " << p[0] << "  " << p[1] << "  " << p[2] << "\n";
+  }
+  ele << dt.num_finite_tets() << "  4  0\n";
+  std::size_t k = 0;
+  dt.for_each_finite_tet([&](TetId t) {
+    const VertexId* v = dt.vertices(t);
+    ele << ++k << "  " << number[v[0]] << "  " << number[v[1]] << "  " << number[v[2]] << "  "
+        << number[v[3]] << "\n";
+  });
+  write_file_atomically(prefix + ".node", node.str());
+  write_file_atomically(prefix + ".ele", ele.str());
+}
+
+}  // namespace snowglobe::core

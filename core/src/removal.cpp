@@ -1,0 +1,161 @@
+// Vertex removal (Devillers–Teillaud): the star of v is replaced by the part of the
+// Delaunay triangulation of its link vertices that lies inside the hole. The link
+// triangulation is built with the link vertices numbered in the order of their ids, so
+// the symbolic perturbation (which depends only on that order) decides every
+// degenerate case exactly as it would in the full triangulation. Everything is checked
+// on the side triangulation before the mesh is touched.
+#include <snowglobe/core/delaunay.hpp>
+
+#include <algorithm>
+#include <array>
+#include <string>
+
+namespace snowglobe::core {
+
+namespace {
+using Triple = std::array<VertexId, 3>;
+
+Triple sorted(Triple t) {
+  std::sort(t.begin(), t.end());
+  return t;
+}
+
+// (x, y, z) is (a, b, c) up to an even permutation: the same oriented triangle.
+bool same_orientation(const Triple& xyz, const Triple& abc) {
+  for (int r = 0; r < 3; ++r)
+    if (xyz[0] == abc[r] && xyz[1] == abc[(r + 1) % 3] && xyz[2] == abc[(r + 2) % 3]) return true;
+  return false;
+}
+}  // namespace
+
+void Delaunay::remove(VertexId v) {
+  if (dimension_ < 3 || !in_mesh(v))
+    throw RemovalError("cannot remove vertex " + std::to_string(v) + ": it is not in the triangulation");
+
+  // The star of v and its link (each link facet oriented as seen from v's side).
+  std::vector<TetId> ball;
+  incident_tets(v, ball);
+  struct LinkFacet {
+    Triple abc;
+    HalfFacet outer;
+  };
+  std::vector<LinkFacet> link_facets;
+  std::vector<VertexId> link_vertices;
+  for (TetId t : ball) {
+    const VertexId* tv = vertices(t);
+    int i = 0;
+    while (tv[i] != v) ++i;
+    const Triple abc{tv[kFacetVertex[i][0]], tv[kFacetVertex[i][1]], tv[kFacetVertex[i][2]]};
+    link_facets.push_back({abc, neighbors(t)[i]});
+    for (VertexId w : abc)
+      if (w != kGhost) link_vertices.push_back(w);
+  }
+  std::sort(link_vertices.begin(), link_vertices.end());
+  link_vertices.erase(std::unique(link_vertices.begin(), link_vertices.end()), link_vertices.end());
+
+  // The link's own Delaunay triangulation; local id i is link_vertices[i], increasing.
+  std::vector<double> xyz;
+  xyz.reserve(3 * link_vertices.size());
+  for (VertexId w : link_vertices) xyz.insert(xyz.end(), point(w), point(w) + 3);
+  Delaunay side;
+  try {
+    side.insert_range(xyz);
+  } catch (const DegenerateInputError& e) {
+    throw RemovalError("cannot remove vertex " + std::to_string(v) + ": " + e.what());
+  }
+  auto to_local = [&](VertexId w) -> VertexId {
+    if (w == kGhost) return kGhost;
+    return static_cast<VertexId>(std::lower_bound(link_vertices.begin(), link_vertices.end(), w) -
+                                 link_vertices.begin());
+  };
+  auto to_global = [&](VertexId w) { return w == kGhost ? kGhost : link_vertices[w]; };
+
+  // Index the side triangulation's half-facets by vertex set.
+  std::vector<std::pair<Triple, HalfFacet>> index;
+  for (TetId t = 0; t < side.tet_capacity(); ++t) {
+    if (side.is_dead(t)) continue;
+    const VertexId* tv = side.vertices(t);
+    for (int f = 0; f < 4; ++f)
+      index.push_back({sorted({tv[kFacetVertex[f][0]], tv[kFacetVertex[f][1]], tv[kFacetVertex[f][2]]}),
+                       half_facet(t, f)});
+  }
+  std::sort(index.begin(), index.end());
+
+  // Each link facet is a facet of the side triangulation; the side tet that sees it with
+  // the same orientation lies on v's side, inside the hole.
+  std::vector<HalfFacet> outer_of(4 * side.tet_capacity(), kNone);
+  std::vector<TetId> hole;
+  std::vector<std::uint8_t> in_hole(side.tet_capacity(), 0);
+  auto fail = [&](const std::string& why) {
+    return RemovalError("cannot remove vertex " + std::to_string(v) + ": " + why +
+                        " (internal inconsistency; the triangulation is unchanged)");
+  };
+  for (const LinkFacet& lf : link_facets) {
+    const Triple local{to_local(lf.abc[0]), to_local(lf.abc[1]), to_local(lf.abc[2])};
+    const Triple key = sorted(local);
+    auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(key, HalfFacet{0}));
+    HalfFacet found = kNone;
+    for (; it != index.end() && it->first == key; ++it) {
+      const VertexId* tv = side.vertices(tet_of(it->second));
+      const int f = facet_of(it->second);
+      if (same_orientation({tv[kFacetVertex[f][0]], tv[kFacetVertex[f][1]], tv[kFacetVertex[f][2]]}, local))
+        found = it->second;
+    }
+    if (found == kNone || outer_of[found] != kNone) throw fail("a link facet is missing from the link triangulation");
+    outer_of[found] = lf.outer;
+    if (!in_hole[tet_of(found)]) {
+      in_hole[tet_of(found)] = 1;
+      hole.push_back(tet_of(found));
+    }
+  }
+  // Flood the hole without crossing the link.
+  for (std::size_t i = 0; i < hole.size(); ++i) {
+    for (int f = 0; f < 4; ++f) {
+      if (outer_of[half_facet(hole[i], f)] != kNone) continue;
+      const TetId u = tet_of(side.neighbors(hole[i])[f]);
+      if (!in_hole[u]) {
+        in_hole[u] = 1;
+        hole.push_back(u);
+      }
+    }
+  }
+  // Closed: nothing on the far side of a link facet was flooded.
+  for (TetId t : hole)
+    for (int f = 0; f < 4; ++f)
+      if (outer_of[half_facet(t, f)] != kNone && in_hole[tet_of(side.neighbors(t)[f])])
+        throw fail("the link does not close the hole");
+
+  // Commit: copy the hole's tets into the star's slots.
+  std::vector<TetId> slot(side.tet_capacity(), kNone);
+  std::size_t reuse = 0;
+  std::size_t removed_ghosts = 0, added_ghosts = 0;
+  for (TetId t : ball) removed_ghosts += is_ghost(t);
+  for (TetId t : hole) slot[t] = reuse < ball.size() ? ball[reuse++] : new_tet();
+  for (std::size_t i = reuse; i < ball.size(); ++i) free_tet(ball[i]);
+  if (mark_.size() < tet_capacity()) mark_.resize(tet_capacity(), kUnmarked);
+  for (TetId t : hole) {
+    const TetId m = slot[t];
+    const VertexId* sv = side.vertices(t);
+    VertexId* mv = vertices_mut(m);
+    for (int i = 0; i < 4; ++i) mv[i] = to_global(sv[i]);
+    added_ghosts += mv[3] == kGhost;
+    for (int f = 0; f < 4; ++f) {
+      const HalfFacet outer = outer_of[half_facet(t, f)];
+      if (outer != kNone) {
+        link(half_facet(m, f), outer);
+      } else {
+        const HalfFacet h = side.neighbors(t)[f];
+        neighbors_mut(m)[f] = half_facet(slot[tet_of(h)], facet_of(h));
+      }
+    }
+    for (int i = 0; i < 4; ++i)
+      if (mv[i] != kGhost) vertex_tet_[mv[i]] = m;
+  }
+  vertex_tet_[v] = kNone;
+  num_ghost_ = num_ghost_ + added_ghosts - removed_ghosts;
+  --num_vertices_;
+  ++stats_.removals;
+  last_tet_ = slot[hole.front()];
+}
+
+}  // namespace snowglobe::core

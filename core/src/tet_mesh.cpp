@@ -1,0 +1,48 @@
+#include <snowglobe/core/tet_mesh.hpp>
+
+namespace snowglobe::core {
+
+void TetMesh::set_payload(VertexId v, std::uint32_t value) {
+  if (payload_.size() < vertex_tet_.size()) payload_.resize(vertex_tet_.size(), 0);
+  payload_[v] = value;
+}
+
+VertexId TetMesh::add_vertex(const double* p) {
+  const auto v = static_cast<VertexId>(vertex_tet_.size());
+  coords_.insert(coords_.end(), p, p + 3);
+  vertex_tet_.push_back(kNone);
+  if (!payload_.empty()) payload_.push_back(0);
+  return v;
+}
+
+TetId TetMesh::new_tet() {
+  if (!free_.empty()) {
+    const TetId t = free_.back();
+    free_.pop_back();
+    return t;
+  }
+  const auto t = static_cast<TetId>(tet_capacity());
+  vertices_.resize(vertices_.size() + 4, kNone);
+  neighbors_.resize(neighbors_.size() + 4, kNone);
+  return t;
+}
+
+void TetMesh::free_tet(TetId t) {
+  vertices_[4 * std::size_t{t}] = kNone;
+  free_.push_back(t);
+}
+
+void TetMesh::reserve(std::size_t vertices, std::size_t tets) {
+  coords_.reserve(3 * vertices);
+  vertex_tet_.reserve(vertices);
+  vertices_.reserve(4 * tets);
+  neighbors_.reserve(4 * tets);
+}
+
+std::size_t TetMesh::memory_bytes() const noexcept {
+  return coords_.capacity() * sizeof(double) + vertex_tet_.capacity() * sizeof(TetId) +
+         payload_.capacity() * sizeof(std::uint32_t) + vertices_.capacity() * sizeof(VertexId) +
+         neighbors_.capacity() * sizeof(HalfFacet) + free_.capacity() * sizeof(TetId);
+}
+
+}  // namespace snowglobe::core

@@ -1,0 +1,71 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/core/point_io.hpp>
+
+namespace sc = snowglobe::core;
+namespace fs = std::filesystem;
+
+namespace {
+std::string temp_file(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("snowglobe_test_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(p) << text;
+  return p.string();
+}
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+std::string parse_error(const std::string& path) {
+  try {
+    sc::read_points(path);
+  } catch (const sc::ParseError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(PointIo, ReadsXyzAndNode) {
+  const auto xyz = sc::read_points(temp_file("a.xyz", "# comment\n0 0 0\n\n1 0 0  # trailing\n0 1 0\n0 0 1\n"));
+  EXPECT_EQ(xyz.size(), 4u);
+  EXPECT_EQ(xyz.line[3], 6u);
+  const auto node = sc::read_points(temp_file("a.node", "# tetgen\n3 3 1 1\n1 0 0 0 5.0 1\n2 1 0 0 5.0 0\n3 0 1 2 5.0 1\n"));
+  ASSERT_EQ(node.size(), 3u);
+  EXPECT_EQ(node.xyz[8], 2.0);
+  const auto zero = sc::read_points(temp_file("b.node", "2 3 0 0\n0 1 2 3\n1 4 5 6\n"));
+  EXPECT_EQ(zero.xyz[3], 4.0);
+}
+
+TEST(PointIo, ParseErrorsNameFileAndLine) {
+  const std::string bad_number = temp_file("c.xyz", "0 0 0\n1 x 0\n");
+  EXPECT_NE(parse_error(bad_number).find(bad_number + ":2: 'x' is not a number"), std::string::npos)
+      << parse_error(bad_number);
+  EXPECT_NE(parse_error(temp_file("d.xyz", "0 0 0\n1 2\n")).find(":2: expected 'x y z', found 2"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("e.xyz", "0 0 nan\n")).find(":1: coordinate z"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("f.xyz", "1e300 0 0\n")).find("outside the exact range"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("g.node", "3 3 0 0\n1 0 0 0\n3 1 1 1\n")).find(":3: point index 3, expected 2"),
+            std::string::npos);
+  EXPECT_NE(parse_error(temp_file("h.node", "3 2 0 0\n")).find(":1: dimension is 2"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("i.node", "3 3 0 0\n1 0 0 0\n")).find("file ends after 1 of 3 points"),
+            std::string::npos);
+  EXPECT_THROW(sc::read_points("/nonexistent/dir/x.xyz"), sc::IoError);
+}
+
+TEST(PointIo, WritesTetgenFilesOneBased) {
+  sc::Delaunay dt;
+  dt.insert_range(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});
+  const std::string prefix = (fs::temp_directory_path() / ("snowglobe_out_" + std::to_string(::getpid()))).string();
+  sc::write_tetgen(dt, prefix);
+  EXPECT_EQ(slurp(prefix + ".node").substr(0, 12), "4  3  0  0\n1");
+  const std::string ele = slurp(prefix + ".ele");
+  EXPECT_EQ(ele.substr(0, 9), "1  4  0\n1");
+  EXPECT_FALSE(fs::exists(prefix + ".node.tmp"));
+  EXPECT_THROW(sc::write_tetgen(dt, "/nonexistent/dir/out"), sc::IoError);
+}
