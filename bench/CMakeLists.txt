@@ -12,3 +12,13 @@ endfunction()
 
 snowglobe_add_benchmark(bench_predicates predicates/bench_predicates.cpp)
 target_link_libraries(bench_predicates PRIVATE snowglobe_test_support)
+
+snowglobe_add_benchmark(bench_delaunay core/bench_delaunay.cpp)
+if(SNOWGLOBE_WITH_CGAL)
+  find_package(CGAL QUIET)
+  if(CGAL_FOUND)
+    message(STATUS "CGAL ${CGAL_VERSION} found: side-by-side Delaunay benchmarks enabled")
+    target_link_libraries(bench_delaunay PRIVATE CGAL::CGAL)
+    target_compile_definitions(bench_delaunay PRIVATE SNOWGLOBE_HAVE_CGAL)
+  endif()
+endif()

@@ -1,6 +1,7 @@
 #include <snowglobe/predicates/expansion.hpp>
 
 #include <cfloat>
+#include <algorithm>
 #include <cstdlib>
 
 static_assert(FLT_EVAL_METHOD == 0, "expansion arithmetic needs double evaluation without excess precision");
@@ -25,43 +26,76 @@ int two_products_diff(double a, double b, double c, double d, double* h) noexcep
 // Merge e and f by increasing magnitude, then run a Two-Sum chain through the merged
 // sequence (Shewchuk's Fast-Expansion-Sum with Two-Sum in place of the first
 // Fast-Two-Sum, which computes the same values). Nonoverlapping output under
-// round-to-even; zero components are dropped.
+// round-to-even; zero components are dropped. Written without data-dependent
+// branches (selects and conditional increments): the merge order and the zero tests
+// are unpredictable, and mispredictions used to dominate the exact stages.
 int sum(int elen, const double* e, int flen, const double* f, double* h) noexcept {
+  if (elen == 0) {
+    std::copy(f, f + flen, h);
+    return flen;
+  }
+  if (flen == 0) {
+    std::copy(e, e + elen, h);
+    return elen;
+  }
   int i = 0, j = 0, out = 0;
-  auto next = [&]() -> double {
-    if (j >= flen || (i < elen && std::fabs(e[i]) < std::fabs(f[j]))) return e[i++];
-    return f[j++];
-  };
-  if (elen + flen == 0) return 0;
-  double q = next();
-  while (i < elen || j < flen) {
-    const double g = next();
+  double q;
+  {
+    const bool take_e = std::fabs(e[0]) < std::fabs(f[0]);
+    q = take_e ? e[0] : f[0];
+    i += take_e;
+    j += !take_e;
+  }
+  while (i < elen && j < flen) {
+    const double a = e[i], b = f[j];
+    const bool take_e = std::fabs(a) < std::fabs(b);
+    const double g = take_e ? a : b;
+    i += take_e;
+    j += !take_e;
     double qn, hh;
     two_sum(q, g, qn, hh);
-    if (hh != 0.0) h[out++] = hh;
+    h[out] = hh;
+    out += hh != 0.0;
     q = qn;
   }
-  if (q != 0.0) h[out++] = q;
-  return out;
+  for (; i < elen; ++i) {
+    double qn, hh;
+    two_sum(q, e[i], qn, hh);
+    h[out] = hh;
+    out += hh != 0.0;
+    q = qn;
+  }
+  for (; j < flen; ++j) {
+    double qn, hh;
+    two_sum(q, f[j], qn, hh);
+    h[out] = hh;
+    out += hh != 0.0;
+    q = qn;
+  }
+  h[out] = q;
+  return out + (q != 0.0);
 }
 
-// Shewchuk's Scale-Expansion with zero elimination.
+// Shewchuk's Scale-Expansion with zero elimination (branch-free, as sum()).
 int scale(int elen, const double* e, double b, double* h) noexcept {
   if (elen == 0 || b == 0.0) return 0;
   int out = 0;
   double q, hh;
   two_product(e[0], b, q, hh);
-  if (hh != 0.0) h[out++] = hh;
+  h[out] = hh;
+  out += hh != 0.0;
   for (int i = 1; i < elen; ++i) {
     double p1, p0, s;
     two_product(e[i], b, p1, p0);
     two_sum(q, p0, s, hh);
-    if (hh != 0.0) h[out++] = hh;
+    h[out] = hh;
+    out += hh != 0.0;
     fast_two_sum(p1, s, q, hh);
-    if (hh != 0.0) h[out++] = hh;
+    h[out] = hh;
+    out += hh != 0.0;
   }
-  if (q != 0.0) h[out++] = q;
-  return out;
+  h[out] = q;
+  return out + (q != 0.0);
 }
 
 int compress(int elen, double* e) noexcept {
@@ -72,12 +106,10 @@ int compress(int elen, double* e) noexcept {
   for (int i = elen - 2; i >= 0; --i) {
     double qn, small;
     fast_two_sum(q, e[i], qn, small);
-    if (small != 0.0) {
-      e[bottom--] = qn;
-      q = small;
-    } else {
-      q = qn;
-    }
+    const bool keep = small != 0.0;
+    e[bottom] = qn;
+    bottom -= keep;
+    q = keep ? small : qn;
   }
   e[bottom] = q;
   // Bottom-up pass: push roundoff down, emitting components from the smallest.
@@ -85,11 +117,12 @@ int compress(int elen, double* e) noexcept {
   for (int i = bottom + 1; i < elen; ++i) {
     double qn, small;
     fast_two_sum(e[i], q, qn, small);
-    if (small != 0.0) e[top++] = small;
+    e[top] = small;
+    top += small != 0.0;
     q = qn;
   }
-  if (q != 0.0) e[top++] = q;
-  return top;
+  e[top] = q;
+  return top + (q != 0.0);
 }
 
 double estimate(int elen, const double* e) noexcept {

@@ -12,8 +12,7 @@ using expansion::Expansion;
 namespace ex = expansion;
 
 constexpr double kIccBoundB = (4.0 + 48.0 * kEps) * kEps * kMargin;
-constexpr double kIspBoundB = (5.0 + 72.0 * kEps) * kEps * kMargin;
-constexpr double kIspBoundC = (96.0 + 2048.0 * kEps) * kEps * kEps * kMargin;
+constexpr double kIspBoundDD = (128.0 + 4096.0 * kEps) * kEps * kEps * kMargin;
 constexpr double kResultBound = (3.0 + 8.0 * kEps) * kEps * kMargin;
 
 Expansion diff(const double* p, const double* q, int axis) { return Expansion::difference(p[axis], q[axis]); }
@@ -35,6 +34,45 @@ int lift_times(int mlen, const double* m, double x, double y, double z, double* 
   l1 = ex::compress(ex::scale(mlen, m, z, t1), t1);
   l2 = ex::compress(ex::scale(l1, t1, z, t2), t2);
   return ex::sum(alen, acc2, l2, t2, h);
+}
+
+// Double-double values (hi + lo, about 106 bits) for the intermediate stage. Errors
+// per operation, for |lo| <= eps |hi| inputs (ours are all normalised by a final
+// Two-Sum): add <= 4 eps² (|a| + |b|), times double <= 3 eps² |a| |b|, times
+// double-double <= 8 eps² |a| |b| (the neglected lo*lo included).
+struct DD {
+  double hi, lo;
+};
+DD dd_product(double a, double b) {
+  DD r;
+  ex::two_product(a, b, r.hi, r.lo);
+  return r;
+}
+DD dd_normalize(double hi, double lo) {
+  DD r;
+  ex::two_sum(hi, lo, r.hi, r.lo);
+  return r;
+}
+DD dd_add(DD a, DD b) {
+  double s, e;
+  ex::two_sum(a.hi, b.hi, s, e);
+  e += a.lo;
+  e += b.lo;
+  return dd_normalize(s, e);
+}
+DD dd_neg(DD a) { return {-a.hi, -a.lo}; }
+DD dd_sub(DD a, DD b) { return dd_add(a, dd_neg(b)); }
+DD dd_mul(DD a, double b) {
+  double p, e;
+  ex::two_product(a.hi, b, p, e);
+  e += a.lo * b;
+  return dd_normalize(p, e);
+}
+DD dd_mul(DD a, DD b) {
+  double p, e;
+  ex::two_product(a.hi, b.hi, p, e);
+  e += a.hi * b.lo + a.lo * b.hi;
+  return dd_normalize(p, e);
 }
 
 bool all_zero(std::initializer_list<double> xs) {
@@ -103,6 +141,76 @@ Sign insphere_adapt(const double* a, const double* b, const double* c, const dou
   const double aex = a[0] - e[0], bex = b[0] - e[0], cex = c[0] - e[0], dex = d[0] - e[0];
   const double aey = a[1] - e[1], bey = b[1] - e[1], cey = c[1] - e[1], dey = d[1] - e[1];
   const double aez = a[2] - e[2], bez = b[2] - e[2], cez = c[2] - e[2], dez = d[2] - e[2];
+  const double aext = ex::two_diff_tail(a[0], e[0], aex), aeyt = ex::two_diff_tail(a[1], e[1], aey),
+               aezt = ex::two_diff_tail(a[2], e[2], aez);
+  const double bext = ex::two_diff_tail(b[0], e[0], bex), beyt = ex::two_diff_tail(b[1], e[1], bey),
+               bezt = ex::two_diff_tail(b[2], e[2], bez);
+  const double cext = ex::two_diff_tail(c[0], e[0], cex), ceyt = ex::two_diff_tail(c[1], e[1], cey),
+               cezt = ex::two_diff_tail(c[2], e[2], cez);
+  const double dext = ex::two_diff_tail(d[0], e[0], dex), deyt = ex::two_diff_tail(d[1], e[1], dey),
+               dezt = ex::two_diff_tail(d[2], e[2], dez);
+  const bool exact_differences =
+      all_zero({aext, aeyt, aezt, bext, beyt, bezt, cext, ceyt, cezt, dext, deyt, dezt});
+
+  // Stage B': D(r) of the rounded differences r in double-double, plus the first-order
+  // effect of the difference tails t, D(r + t) ~ D(r) + grad D(r) . t.
+  // Bound (our derivation, for this evaluation order): running-error analysis of the
+  // double-double tree (lifts 8, 2x2 minors 4, z * minor 7, 3x3 minors 15, lift * minor
+  // 31, final sums 39, in units of eps² times the permanent) gives <= 39 eps² permanent;
+  // the first-order term in double has depth 11 and magnitude <= 5 eps permanent
+  // (|t| <= eps |r|), so it rounds by <= 55.1 eps² permanent; the neglected orders are
+  // <= ((1 + eps)^5 - 1 - 5 eps) permanent < 10.01 eps² permanent; combining hi, lo and
+  // the correction rounds by <= 7 eps² permanent + eps |det|. 128 eps² covers 111.
+  {
+    auto m2 = [](double px, double py, double qx, double qy) {
+      return dd_sub(dd_product(px, qy), dd_product(qx, py));
+    };
+    const DD ab = m2(aex, aey, bex, bey), bc = m2(bex, bey, cex, cey), cd = m2(cex, cey, dex, dey);
+    const DD da = m2(dex, dey, aex, aey), ac = m2(aex, aey, cex, cey), bd = m2(bex, bey, dex, dey);
+    const DD abc = dd_add(dd_sub(dd_mul(bc, aez), dd_mul(ac, bez)), dd_mul(ab, cez));
+    const DD bcd = dd_add(dd_sub(dd_mul(cd, bez), dd_mul(bd, cez)), dd_mul(bc, dez));
+    const DD cda = dd_add(dd_add(dd_mul(da, cez), dd_mul(ac, dez)), dd_mul(cd, aez));
+    const DD dab = dd_add(dd_add(dd_mul(ab, dez), dd_mul(bd, aez)), dd_mul(da, bez));
+    auto lift = [](double x, double y, double z) {
+      return dd_add(dd_add(dd_product(x, x), dd_product(y, y)), dd_product(z, z));
+    };
+    const DD D = dd_add(dd_sub(dd_mul(lift(dex, dey, dez), abc), dd_mul(lift(cex, cey, cez), dab)),
+                        dd_sub(dd_mul(lift(bex, bey, bez), cda), dd_mul(lift(aex, aey, aez), bcd)));
+    double correction = 0.0;
+    if (!exact_differences) {
+      auto d2 = [](double px, double py, double qx, double qy, double pxt, double pyt, double qxt,
+                   double qyt) { return (px * qyt + qy * pxt) - (qx * pyt + py * qxt); };
+      const double ab2 = aex * bey - bex * aey, bc2 = bex * cey - cex * bey, cd2 = cex * dey - dex * cey;
+      const double da2 = dex * aey - aex * dey, ac2 = aex * cey - cex * aey, bd2 = bex * dey - dex * bey;
+      const double ab_t = d2(aex, aey, bex, bey, aext, aeyt, bext, beyt);
+      const double bc_t = d2(bex, bey, cex, cey, bext, beyt, cext, ceyt);
+      const double cd_t = d2(cex, cey, dex, dey, cext, ceyt, dext, deyt);
+      const double da_t = d2(dex, dey, aex, aey, dext, deyt, aext, aeyt);
+      const double ac_t = d2(aex, aey, cex, cey, aext, aeyt, cext, ceyt);
+      const double bd_t = d2(bex, bey, dex, dey, bext, beyt, dext, deyt);
+      const double abc3 = aez * bc2 - bez * ac2 + cez * ab2;
+      const double bcd3 = bez * cd2 - cez * bd2 + dez * bc2;
+      const double cda3 = cez * da2 + dez * ac2 + aez * cd2;
+      const double dab3 = dez * ab2 + aez * bd2 + bez * da2;
+      const double abc_t = ((aez * bc_t + aezt * bc2) - (bez * ac_t + bezt * ac2)) + (cez * ab_t + cezt * ab2);
+      const double bcd_t = ((bez * cd_t + bezt * cd2) - (cez * bd_t + cezt * bd2)) + (dez * bc_t + dezt * bc2);
+      const double cda_t = ((cez * da_t + cezt * da2) + (dez * ac_t + dezt * ac2)) + (aez * cd_t + aezt * cd2);
+      const double dab_t = ((dez * ab_t + dezt * ab2) + (aez * bd_t + aezt * bd2)) + (bez * da_t + bezt * da2);
+      const double alift = aex * aex + aey * aey + aez * aez, blift = bex * bex + bey * bey + bez * bez;
+      const double clift = cex * cex + cey * cey + cez * cez, dlift = dex * dex + dey * dey + dez * dez;
+      const double alift_t = 2.0 * ((aex * aext + aey * aeyt) + aez * aezt);
+      const double blift_t = 2.0 * ((bex * bext + bey * beyt) + bez * bezt);
+      const double clift_t = 2.0 * ((cex * cext + cey * ceyt) + cez * cezt);
+      const double dlift_t = 2.0 * ((dex * dext + dey * deyt) + dez * dezt);
+      correction = ((dlift_t * abc3 + dlift * abc_t) - (clift_t * dab3 + clift * dab_t)) +
+                   ((blift_t * cda3 + blift * cda_t) - (alift_t * bcd3 + alift * bcd_t));
+    }
+    const double det = D.hi + (D.lo + correction);
+    if (std::fabs(det) > kIspBoundDD * permanent + kResultBound * std::fabs(det)) return -sign_of(det);
+  }
+  // Exact: D(r) as an expansion is the answer when no difference rounded.
+  if (!exact_differences) return insphere_exact(a, b, c, d, e);
+
   double ab[4], bc[4], cd[4], da[4], ac[4], bd[4];
   const int abl = ex::two_products_diff(aex, bey, bex, aey, ab);
   const int bcl = ex::two_products_diff(bex, cey, cex, bey, bc);
@@ -138,55 +246,7 @@ Sign insphere_adapt(const double* a, const double* b, const double* c, const dou
   ul = lift_times(bcdl, bcd, aex, aey, aez, u);
   const int wl = ex::sum(tl, t, ul, u, w);
   const int flen = ex::sum(vl, v, wl, w, fin);
-  double det = ex::estimate(flen, fin);
-  if (std::fabs(det) >= kIspBoundB * permanent) return -ex::sign(flen, fin);
-
-  const double aext = ex::two_diff_tail(a[0], e[0], aex), aeyt = ex::two_diff_tail(a[1], e[1], aey),
-               aezt = ex::two_diff_tail(a[2], e[2], aez);
-  const double bext = ex::two_diff_tail(b[0], e[0], bex), beyt = ex::two_diff_tail(b[1], e[1], bey),
-               bezt = ex::two_diff_tail(b[2], e[2], bez);
-  const double cext = ex::two_diff_tail(c[0], e[0], cex), ceyt = ex::two_diff_tail(c[1], e[1], cey),
-               cezt = ex::two_diff_tail(c[2], e[2], cez);
-  const double dext = ex::two_diff_tail(d[0], e[0], dex), deyt = ex::two_diff_tail(d[1], e[1], dey),
-               dezt = ex::two_diff_tail(d[2], e[2], dez);
-  if (all_zero({aext, aeyt, aezt, bext, beyt, bezt, cext, ceyt, cezt, dext, deyt, dezt}))
-    return -ex::sign(flen, fin);
-
-  // Stage C: add the first-order effect of the tails, D(r + t) ~ D(r) + grad D(r) . t.
-  // Bound (our derivation for this evaluation order): the floating-point evaluation of
-  // the first-order term has depth 11 and absolute value at most 5 eps * permanent
-  // (|t| <= eps |r|; degree 2 in the lift, 3 in the minor), so its rounding is at most
-  // 55.1 eps² permanent; the neglected higher orders are at most
-  // ((1 + eps)^5 - 1 - 5 eps) permanent < 10.01 eps² permanent. 96 eps² covers both.
-  const double errbound = kIspBoundC * permanent + kResultBound * std::fabs(det);
-  auto d2 = [](double px, double py, double qx, double qy, double pxt, double pyt, double qxt,
-               double qyt) { return (px * qyt + qy * pxt) - (qx * pyt + py * qxt); };
-  const double ab2 = aex * bey - bex * aey, bc2 = bex * cey - cex * bey, cd2 = cex * dey - dex * cey;
-  const double da2 = dex * aey - aex * dey, ac2 = aex * cey - cex * aey, bd2 = bex * dey - dex * bey;
-  const double ab_t = d2(aex, aey, bex, bey, aext, aeyt, bext, beyt);
-  const double bc_t = d2(bex, bey, cex, cey, bext, beyt, cext, ceyt);
-  const double cd_t = d2(cex, cey, dex, dey, cext, ceyt, dext, deyt);
-  const double da_t = d2(dex, dey, aex, aey, dext, deyt, aext, aeyt);
-  const double ac_t = d2(aex, aey, cex, cey, aext, aeyt, cext, ceyt);
-  const double bd_t = d2(bex, bey, dex, dey, bext, beyt, dext, deyt);
-  const double abc3 = aez * bc2 - bez * ac2 + cez * ab2;
-  const double bcd3 = bez * cd2 - cez * bd2 + dez * bc2;
-  const double cda3 = cez * da2 + dez * ac2 + aez * cd2;
-  const double dab3 = dez * ab2 + aez * bd2 + bez * da2;
-  const double abc_t = ((aez * bc_t + aezt * bc2) - (bez * ac_t + bezt * ac2)) + (cez * ab_t + cezt * ab2);
-  const double bcd_t = ((bez * cd_t + bezt * cd2) - (cez * bd_t + cezt * bd2)) + (dez * bc_t + dezt * bc2);
-  const double cda_t = ((cez * da_t + cezt * da2) + (dez * ac_t + dezt * ac2)) + (aez * cd_t + aezt * cd2);
-  const double dab_t = ((dez * ab_t + dezt * ab2) + (aez * bd_t + aezt * bd2)) + (bez * da_t + bezt * da2);
-  const double alift = aex * aex + aey * aey + aez * aez, blift = bex * bex + bey * bey + bez * bez;
-  const double clift = cex * cex + cey * cey + cez * cez, dlift = dex * dex + dey * dey + dez * dez;
-  const double alift_t = 2.0 * ((aex * aext + aey * aeyt) + aez * aezt);
-  const double blift_t = 2.0 * ((bex * bext + bey * beyt) + bez * bezt);
-  const double clift_t = 2.0 * ((cex * cext + cey * ceyt) + cez * cezt);
-  const double dlift_t = 2.0 * ((dex * dext + dey * deyt) + dez * dezt);
-  det += ((dlift_t * abc3 + dlift * abc_t) - (clift_t * dab3 + clift * dab_t)) +
-         ((blift_t * cda3 + blift * cda_t) - (alift_t * bcd3 + alift * bcd_t));
-  if (std::fabs(det) >= errbound) return -sign_of(det);
-  return insphere_exact(a, b, c, d, e);
+  return -ex::sign(flen, fin);
 }
 
 }  // namespace snowglobe::predicates::detail

@@ -182,7 +182,29 @@ Sign insphere_sos(const double* a, const double* b, const double* c, const doubl
                   std::uint32_t id, std::uint32_t ie) {
   const Sign s = insphere(a, b, c, d, e);
   if (s != Sign::Zero) return s;
-  return -perturbed_det<5>({a, b, c, d, e}, {ia, ib, ic, id, ie});  // insphere = -det[1 x y z w]
+  // The five most significant monomials are the lifts, in decreasing index order; the
+  // coefficient of row r's lift is (-1)^r orient3d of the other rows. Evaluating them
+  // here, without the general machinery, keeps cospherical inputs (grids) cheap.
+  const double* pts[5] = {a, b, c, d, e};
+  std::uint32_t ids[5] = {ia, ib, ic, id, ie};
+  int parity = 0;
+  for (int i = 1; i < 5; ++i)  // insertion sort by decreasing index
+    for (int j = i; j > 0 && ids[j] > ids[j - 1]; --j) {
+      std::swap(ids[j], ids[j - 1]);
+      std::swap(pts[j], pts[j - 1]);
+      parity ^= 1;
+    }
+  for (int r = 0; r < 5; ++r) {
+    const double* o[4];
+    for (int i = 0, k = 0; i < 5; ++i)
+      if (i != r) o[k++] = pts[i];
+    const Sign m = orient3d(o[0], o[1], o[2], o[3]);
+    if (m == Sign::Zero) continue;
+    ++predicate_stats().perturbed;
+    // insphere = -det[1 x y z w]; undo the sort's parity; (-1)^r from the cofactor.
+    return ((parity + r + 1) % 2 == 0) ? m : -m;
+  }
+  return -perturbed_det<5>({a, b, c, d, e}, {ia, ib, ic, id, ie});  // all five coplanar
 }
 
 }  // namespace snowglobe::predicates

@@ -4,8 +4,10 @@
 // insphere a semi-static bound from the coordinate extents first); then stage B, the
 // exact determinant of the rounded differences, which is the exact answer whenever the
 // differences were exact (always for points on a common binade or an integer grid);
-// then (insphere only) stage C, which adds the first-order effect of the roundoff of the
-// differences with its own error bound; then stage D, the full exact expansion.
+// then stage D, the full exact expansion. insphere puts a stage B' in front of B: the
+// determinant of the rounded differences in double-double plus the first-order effect
+// of their roundoff, with a bound of order eps² (src/insphere.cpp derives it), which
+// decides nearly every input that is not exactly cospherical without expansions.
 // incircle goes from B straight to D, which costs time on inputs whose differences
 // round, never correctness. Exact for admissible coordinates (range.hpp).
 //
