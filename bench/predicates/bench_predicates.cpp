@@ -104,7 +104,40 @@ void run_insphere(benchmark::State& state, F f) {
   report(state);
 }
 
+// A dependent chain, as in a point-location walk: which input comes next depends on
+// the previous sign, so calls cannot overlap and latency, not throughput, is measured.
+template <class F>
+void run_orient_chain(benchmark::State& state, F f) {
+  const auto& p = points(0);
+  sp::reset_predicate_stats();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const P* q = &p[5 * i];
+    const sp::Sign s = f(q[0].data(), q[1].data(), q[2].data(), q[3].data());
+    i = (i * 5 + 1 + (s == sp::Sign::Positive)) % kSets;
+    benchmark::DoNotOptimize(i);
+  }
+  report(state);
+}
+template <class F>
+void run_insphere_chain(benchmark::State& state, F f) {
+  const auto& p = points(0);
+  sp::reset_predicate_stats();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const P* q = &p[5 * i];
+    const sp::Sign s = f(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data());
+    i = (i * 5 + 1 + (s == sp::Sign::Positive)) % kSets;
+    benchmark::DoNotOptimize(i);
+  }
+  report(state);
+}
+
 void orient3d_naive(benchmark::State& s) { run_orient(s, sp::naive::orient3d); }
+void orient3d_naive_chain(benchmark::State& s) { run_orient_chain(s, sp::naive::orient3d); }
+void orient3d_filtered_chain(benchmark::State& s) { run_orient_chain(s, sp::orient3d); }
+void insphere_naive_chain(benchmark::State& s) { run_insphere_chain(s, sp::naive::insphere); }
+void insphere_filtered_chain(benchmark::State& s) { run_insphere_chain(s, sp::insphere); }
 void orient3d_filtered(benchmark::State& s) { run_orient(s, sp::orient3d); }
 void orient3d_gmp(benchmark::State& s) { run_orient(s, st::oracle_orient3d); }
 void insphere_naive(benchmark::State& s) { run_insphere(s, sp::naive::insphere); }
@@ -120,4 +153,9 @@ BENCHMARK(orient3d_gmp)->Arg(0)->Arg(1);
 BENCHMARK(insphere_naive)->Arg(0)->Arg(1);
 BENCHMARK(insphere_filtered)->Arg(0)->Arg(1);
 BENCHMARK(insphere_gmp)->Arg(0)->Arg(1);
+// Random inputs in a dependent chain (walk-like).
+BENCHMARK(orient3d_naive_chain);
+BENCHMARK(orient3d_filtered_chain);
+BENCHMARK(insphere_naive_chain);
+BENCHMARK(insphere_filtered_chain);
 BENCHMARK_MAIN();

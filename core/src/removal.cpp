@@ -6,6 +6,8 @@
 // on the side triangulation before the mesh is touched.
 #include <snowglobe/core/delaunay.hpp>
 
+#include <snowglobe/predicates/orient.hpp>
+
 #include <algorithm>
 #include <array>
 #include <string>
@@ -14,6 +16,7 @@ namespace snowglobe::core {
 
 namespace {
 using Triple = std::array<VertexId, 3>;
+namespace sp = snowglobe::predicates;
 
 Triple sorted(Triple t) {
   std::sort(t.begin(), t.end());
@@ -28,6 +31,91 @@ bool same_orientation(const Triple& xyz, const Triple& abc) {
 }
 }  // namespace
 
+bool Delaunay::link_is_planar(const std::vector<VertexId>& link) const {
+  // A link always holds three non-collinear vertices (a finite tet of the star has one
+  // facet on the link); the link is planar when every vertex lies on their plane.
+  const double* a = point(link[0]);
+  std::size_t j = 1;
+  while (j < link.size() && !(point(link[j])[0] != a[0] || point(link[j])[1] != a[1] || point(link[j])[2] != a[2])) ++j;
+  std::size_t k = j + 1;
+  auto collinear = [&](const double* p, const double* q, const double* r) {
+    constexpr int kAxes[3][2] = {{0, 1}, {1, 2}, {2, 0}};
+    for (const auto& ax : kAxes) {
+      const double pa[2] = {p[ax[0]], p[ax[1]]}, pb[2] = {q[ax[0]], q[ax[1]]}, pc[2] = {r[ax[0]], r[ax[1]]};
+      if (sp::orient2d(pa, pb, pc) != sp::Sign::Zero) return false;
+    }
+    return true;
+  };
+  while (k < link.size() && collinear(a, point(link[j]), point(link[k]))) ++k;
+  if (k >= link.size()) return true;
+  for (VertexId w : link)
+    if (sp::orient3d(a, point(link[j]), point(link[k]), point(w)) != sp::Sign::Zero) return false;
+  return true;
+}
+
+// A hull vertex whose link is planar: the hole has no volume, so the star's finite
+// link facets become hull facets, each covered by a new ghost tet on v's side.
+void Delaunay::remove_with_planar_link(VertexId v, const std::vector<TetId>& ball,
+                                       const std::vector<LinkFacet>& link_facets) {
+  auto error = [&](const std::string& why) {
+    return RemovalError("cannot remove vertex " + std::to_string(v) + ": " + why);
+  };
+  std::vector<const LinkFacet*> finite;
+  for (const LinkFacet& lf : link_facets) {
+    if (std::find(lf.abc.begin(), lf.abc.end(), kGhost) != lf.abc.end()) continue;
+    if (is_ghost(tet_of(lf.outer)))
+      throw error("the remaining points would all be coplanar (a 3D triangulation needs four affinely independent points)");
+    finite.push_back(&lf);
+  }
+  // Plan the adjacency around the new ghost tets before touching the mesh: every edge
+  // of the planar link is met by exactly two half-facets through the ghost.
+  struct EdgeUse {
+    std::uint64_t key;
+    std::uint32_t who;  // new ghost (index into finite) * 4 + facet, or kNone for outer
+    HalfFacet outer;
+  };
+  auto key_of = [](VertexId x, VertexId y) {
+    return x < y ? (std::uint64_t{x} << 32) | y : (std::uint64_t{y} << 32) | x;
+  };
+  std::vector<EdgeUse> uses;
+  for (std::uint32_t i = 0; i < finite.size(); ++i) {
+    const Triple& abc = finite[i]->abc;  // the new ghost tet is (a, b, c, ghost)
+    for (int g = 0; g < 3; ++g) uses.push_back({key_of(abc[(g + 1) % 3], abc[(g + 2) % 3]), 4 * i + g, kNone});
+  }
+  for (const LinkFacet& lf : link_facets) {
+    const auto it = std::find(lf.abc.begin(), lf.abc.end(), kGhost);
+    if (it == lf.abc.end()) continue;
+    const auto g = it - lf.abc.begin();
+    uses.push_back({key_of(lf.abc[(g + 1) % 3], lf.abc[(g + 2) % 3]), kNone, lf.outer});
+  }
+  std::sort(uses.begin(), uses.end(), [](const EdgeUse& a, const EdgeUse& b) { return a.key < b.key; });
+  for (std::size_t i = 0; i < uses.size(); i += 2)
+    if (i + 1 >= uses.size() || uses[i].key != uses[i + 1].key || (i + 2 < uses.size() && uses[i + 2].key == uses[i].key))
+      throw error("the planar link is not a closed disk (internal inconsistency; the triangulation is unchanged)");
+
+  std::vector<TetId> slot(finite.size());
+  std::size_t reuse = 0;
+  for (auto& t : slot) t = reuse < ball.size() ? ball[reuse++] : new_tet();
+  std::size_t removed_ghosts = 0;
+  for (TetId t : ball) removed_ghosts += is_ghost(t);
+  for (std::size_t i = reuse; i < ball.size(); ++i) free_tet(ball[i]);
+  if (mark_.size() < tet_capacity()) mark_.resize(tet_capacity(), kUnmarked);
+  for (std::size_t i = 0; i < finite.size(); ++i) {
+    VertexId* tv = vertices_mut(slot[i]);
+    for (int k = 0; k < 3; ++k) tv[k] = finite[i]->abc[k];
+    tv[3] = kGhost;
+    link(half_facet(slot[i], 3), finite[i]->outer);
+    for (int k = 0; k < 3; ++k) vertex_tet_[tv[k]] = slot[i];
+  }
+  auto half_of = [&](const EdgeUse& u) { return u.who == kNone ? u.outer : half_facet(slot[u.who / 4], static_cast<int>(u.who % 4)); };
+  for (std::size_t i = 0; i < uses.size(); i += 2) link(half_of(uses[i]), half_of(uses[i + 1]));
+  vertex_tet_[v] = kNone;
+  num_ghost_ = num_ghost_ + finite.size() - removed_ghosts;
+  --num_vertices_;
+  ++stats_.removals;
+  last_tet_ = tet_of(finite.front()->outer);
+}
+
 void Delaunay::remove(VertexId v) {
   if (dimension_ < 3 || !in_mesh(v))
     throw RemovalError("cannot remove vertex " + std::to_string(v) + ": it is not in the triangulation");
@@ -35,10 +123,6 @@ void Delaunay::remove(VertexId v) {
   // The star of v and its link (each link facet oriented as seen from v's side).
   std::vector<TetId> ball;
   incident_tets(v, ball);
-  struct LinkFacet {
-    Triple abc;
-    HalfFacet outer;
-  };
   std::vector<LinkFacet> link_facets;
   std::vector<VertexId> link_vertices;
   for (TetId t : ball) {
@@ -52,6 +136,11 @@ void Delaunay::remove(VertexId v) {
   }
   std::sort(link_vertices.begin(), link_vertices.end());
   link_vertices.erase(std::unique(link_vertices.begin(), link_vertices.end()), link_vertices.end());
+
+  if (link_is_planar(link_vertices)) {
+    remove_with_planar_link(v, ball, link_facets);
+    return;
+  }
 
   // The link's own Delaunay triangulation; local id i is link_vertices[i], increasing.
   std::vector<double> xyz;

@@ -5,6 +5,8 @@
 #include <snowglobe/predicates/insphere.hpp>
 #include <snowglobe/predicates/stats.hpp>
 
+#include "double_double.hpp"
+
 namespace snowglobe::predicates::detail {
 
 namespace {
@@ -34,45 +36,6 @@ int lift_times(int mlen, const double* m, double x, double y, double z, double* 
   l1 = ex::compress(ex::scale(mlen, m, z, t1), t1);
   l2 = ex::compress(ex::scale(l1, t1, z, t2), t2);
   return ex::sum(alen, acc2, l2, t2, h);
-}
-
-// Double-double values (hi + lo, about 106 bits) for the intermediate stage. Errors
-// per operation, for |lo| <= eps |hi| inputs (ours are all normalised by a final
-// Two-Sum): add <= 4 eps² (|a| + |b|), times double <= 3 eps² |a| |b|, times
-// double-double <= 8 eps² |a| |b| (the neglected lo*lo included).
-struct DD {
-  double hi, lo;
-};
-DD dd_product(double a, double b) {
-  DD r;
-  ex::two_product(a, b, r.hi, r.lo);
-  return r;
-}
-DD dd_normalize(double hi, double lo) {
-  DD r;
-  ex::two_sum(hi, lo, r.hi, r.lo);
-  return r;
-}
-DD dd_add(DD a, DD b) {
-  double s, e;
-  ex::two_sum(a.hi, b.hi, s, e);
-  e += a.lo;
-  e += b.lo;
-  return dd_normalize(s, e);
-}
-DD dd_neg(DD a) { return {-a.hi, -a.lo}; }
-DD dd_sub(DD a, DD b) { return dd_add(a, dd_neg(b)); }
-DD dd_mul(DD a, double b) {
-  double p, e;
-  ex::two_product(a.hi, b, p, e);
-  e += a.lo * b;
-  return dd_normalize(p, e);
-}
-DD dd_mul(DD a, DD b) {
-  double p, e;
-  ex::two_product(a.hi, b.hi, p, e);
-  e += a.hi * b.lo + a.lo * b.hi;
-  return dd_normalize(p, e);
 }
 
 bool all_zero(std::initializer_list<double> xs) {
@@ -162,20 +125,22 @@ Sign insphere_adapt(const double* a, const double* b, const double* c, const dou
   // <= ((1 + eps)^5 - 1 - 5 eps) permanent < 10.01 eps² permanent; combining hi, lo and
   // the correction rounds by <= 7 eps² permanent + eps |det|. 128 eps² covers 111.
   {
-    auto m2 = [](double px, double py, double qx, double qy) {
-      return dd_sub(dd_product(px, qy), dd_product(qx, py));
+    DDEval dd;
+    auto m2 = [&](double px, double py, double qx, double qy) {
+      return dd.sub(dd.product(px, qy), dd.product(qx, py));
     };
     const DD ab = m2(aex, aey, bex, bey), bc = m2(bex, bey, cex, cey), cd = m2(cex, cey, dex, dey);
     const DD da = m2(dex, dey, aex, aey), ac = m2(aex, aey, cex, cey), bd = m2(bex, bey, dex, dey);
-    const DD abc = dd_add(dd_sub(dd_mul(bc, aez), dd_mul(ac, bez)), dd_mul(ab, cez));
-    const DD bcd = dd_add(dd_sub(dd_mul(cd, bez), dd_mul(bd, cez)), dd_mul(bc, dez));
-    const DD cda = dd_add(dd_add(dd_mul(da, cez), dd_mul(ac, dez)), dd_mul(cd, aez));
-    const DD dab = dd_add(dd_add(dd_mul(ab, dez), dd_mul(bd, aez)), dd_mul(da, bez));
-    auto lift = [](double x, double y, double z) {
-      return dd_add(dd_add(dd_product(x, x), dd_product(y, y)), dd_product(z, z));
+    const DD abc = dd.add(dd.sub(dd.mul(bc, aez), dd.mul(ac, bez)), dd.mul(ab, cez));
+    const DD bcd = dd.add(dd.sub(dd.mul(cd, bez), dd.mul(bd, cez)), dd.mul(bc, dez));
+    const DD cda = dd.add(dd.add(dd.mul(da, cez), dd.mul(ac, dez)), dd.mul(cd, aez));
+    const DD dab = dd.add(dd.add(dd.mul(ab, dez), dd.mul(bd, aez)), dd.mul(da, bez));
+    auto lift = [&](double x, double y, double z) {
+      return dd.add(dd.add(dd.product(x, x), dd.product(y, y)), dd.product(z, z));
     };
-    const DD D = dd_add(dd_sub(dd_mul(lift(dex, dey, dez), abc), dd_mul(lift(cex, cey, cez), dab)),
-                        dd_sub(dd_mul(lift(bex, bey, bez), cda), dd_mul(lift(aex, aey, aez), bcd)));
+    const DD D = dd.add(dd.sub(dd.mul(lift(dex, dey, dez), abc), dd.mul(lift(cex, cey, cez), dab)),
+                        dd.sub(dd.mul(lift(bex, bey, bez), cda), dd.mul(lift(aex, aey, aez), bcd)));
+    if (exact_differences && dd.exact()) return -dd_sign(D);
     double correction = 0.0;
     if (!exact_differences) {
       auto d2 = [](double px, double py, double qx, double qy, double pxt, double pyt, double qxt,

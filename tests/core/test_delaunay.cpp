@@ -310,7 +310,7 @@ TEST(Delaunay, InsertRemoveStreamsStayValid) {
     auto next_point = [&](double p[3]) {
       for (int k = 0; k < 3; ++k) p[k] = family == 0 ? rng.uniform() : double(rng.integer(0, 11));
     };
-    const long ops = st::scaled(5000);
+    const long ops = st::scaled(10000);
     long removals = 0;
     for (long op = 0; op < ops; ++op) {
       const bool remove = alive.size() > 40 && rng.uniform() < (alive.size() > 300 ? 0.6 : 0.4);
@@ -349,4 +349,21 @@ TEST(Delaunay, RemovalErrors) {
   }
   expect_valid(dt);
   EXPECT_EQ(dt.num_vertices(), 4u);
+}
+
+TEST(Delaunay, RemovingAHullVertexWithAPlanarLink) {
+  // The apex of a square pyramid standing on an octahedron's lower half: its link is the
+  // planar square, so the hole has no volume and the square becomes hull.
+  const std::vector<double> xyz{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0.5, 0.5, 1, 0.5, 0.5, -1};
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  expect_valid(dt);
+  dt.remove(4);
+  expect_valid(dt);
+  EXPECT_EQ(dt.num_vertices(), 5u);
+  EXPECT_EQ(total_six_volume(dt), 2);  // the lower pyramid: 6 * (1 * 1 / 3)
+  // Removing the last vertex off the plane would leave a flat set: refused, unchanged.
+  EXPECT_THROW(dt.remove(5), sc::RemovalError);
+  expect_valid(dt);
+  EXPECT_EQ(dt.num_vertices(), 5u);
 }

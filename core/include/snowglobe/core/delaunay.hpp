@@ -21,6 +21,7 @@
 // Limits: sequential; const queries use internal scratch space, so one thread at a
 // time per object. Coordinates must be admissible (predicates/range.hpp).
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
@@ -144,7 +145,15 @@ class Delaunay : public TetMesh {
     HalfFacet outer;   // the half-facet of the tet outside the cavity
   };
 
+  struct LinkFacet {
+    std::array<VertexId, 3> abc;  // a facet of the star opposite v, oriented from v's side
+    HalfFacet outer;              // the half-facet of the tet beyond it
+  };
+
   VertexId insert_vertex(VertexId v, TetId start);  // returns v or the duplicate
+  bool link_is_planar(const std::vector<VertexId>& link) const;
+  void remove_with_planar_link(VertexId v, const std::vector<TetId>& ball,
+                               const std::vector<LinkFacet>& link_facets);
   void try_initialize();
   TetId start_tet(VertexId hint) const;
   TetId walk(const double* p, TetId start, std::uint64_t& steps) const;

@@ -13,8 +13,10 @@ constexpr Sign operator*(Sign a, Sign b) noexcept {
 }
 constexpr int to_int(Sign s) noexcept { return static_cast<int>(s); }
 
+// Branch-free: signs of random inputs are unpredictable, and a mispredicted branch
+// costs more than the whole filtered predicate.
 constexpr Sign sign_of(double x) noexcept {
-  return x > 0.0 ? Sign::Positive : (x < 0.0 ? Sign::Negative : Sign::Zero);
+  return static_cast<Sign>(static_cast<int>(x > 0.0) - static_cast<int>(x < 0.0));
 }
 
 }  // namespace snowglobe::predicates
