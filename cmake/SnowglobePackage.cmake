@@ -10,6 +10,8 @@ configure_package_config_file(cmake/snowglobeConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/snowglobeConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmake/FindGMP.cmake
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmake/FindMPFR.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/snowglobeConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/snowglobeConfigVersion.cmake
   DESTINATION ${SNOWGLOBE_CMAKE_DIR})
