@@ -28,6 +28,7 @@ include(SnowglobeModule)
 add_subdirectory(predicates)
 add_subdirectory(core)
 add_subdirectory(solver)
+add_subdirectory(refine)
 
 # The umbrella target: what a consumer links to get every module.
 add_library(snowglobe INTERFACE)

@@ -1,0 +1,80 @@
+#include <snowglobe/refine/quality.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace snowglobe::refine {
+
+namespace {
+using V3 = std::array<double, 3>;
+V3 sub(const double* p, const double* q) { return {p[0] - q[0], p[1] - q[1], p[2] - q[2]}; }
+V3 cross(const V3& u, const V3& v) {
+  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+}
+double dot(const V3& u, const V3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
+double norm(const V3& u) { return std::sqrt(dot(u, u)); }
+}  // namespace
+
+bool circumcenter(const double* a, const double* b, const double* c, const double* d, double centre[3]) {
+  // Relative to a: x = (|u|² (v x w) + |v|² (w x u) + |w|² (u x v)) / (2 u . (v x w)).
+  const V3 u = sub(b, a), v = sub(c, a), w = sub(d, a);
+  const V3 vw = cross(v, w), wu = cross(w, u), uv = cross(u, v);
+  const double det = dot(u, vw);
+  if (det == 0.0 || !std::isfinite(det)) return false;
+  const double uu = dot(u, u), vv = dot(v, v), ww = dot(w, w), s = 0.5 / det;
+  for (int k = 0; k < 3; ++k) centre[k] = a[k] + s * (uu * vw[k] + vv * wu[k] + ww * uv[k]);
+  return true;
+}
+
+TetQuality tet_quality(const double* a, const double* b, const double* c, const double* d) {
+  const double* p[4] = {a, b, c, d};
+  TetQuality q;
+  double l2[6];
+  for (int e = 0; e < 6; ++e) {
+    const V3 x = sub(p[kTetEdges[e][1]], p[kTetEdges[e][0]]);
+    l2[e] = dot(x, x);
+  }
+  const int emin = static_cast<int>(std::min_element(l2, l2 + 6) - l2);
+  q.shortest_edge_index = emin;
+  q.shortest_edge = std::sqrt(l2[emin]);
+  q.longest_edge = std::sqrt(*std::max_element(l2, l2 + 6));
+
+  const V3 u = sub(b, a), v = sub(c, a), w = sub(d, a);
+  const double det = dot(u, cross(v, w));
+  q.volume = det / 6.0;
+  const double inf = std::numeric_limits<double>::infinity();
+  double centre[3];
+  q.circumradius = circumcenter(a, b, c, d, centre) ? norm(sub(centre, a)) : inf;
+  q.rho = q.shortest_edge > 0 ? q.circumradius / q.shortest_edge : inf;
+  q.sigma = q.shortest_edge > 0 ? std::fabs(q.volume) / (q.shortest_edge * l2[emin]) : 0.0;
+  q.sigma_normalized = q.sigma / kRegularSigma;
+
+  // Dihedral angle at edge (i, j) between the faces through k and l: the angle between
+  // the components of k - i and l - i orthogonal to the edge, by atan2 (accurate near 0
+  // and pi, where acos is not).
+  double area = 0;
+  for (int f = 0; f < 4; ++f) {
+    const double* t[3];
+    for (int i = 0, n = 0; i < 4; ++i)
+      if (i != f) t[n++] = p[i];
+    area += 0.5 * norm(cross(sub(t[1], t[0]), sub(t[2], t[0])));
+  }
+  for (int e = 0; e < 6; ++e) {
+    const int i = kTetEdges[e][0], j = kTetEdges[e][1];
+    int others[2], n = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != i && k != j) others[n++] = k;
+    const V3 edge = sub(p[j], p[i]);
+    const V3 nk = cross(edge, sub(p[others[0]], p[i]));
+    const V3 nl = cross(edge, sub(p[others[1]], p[i]));
+    q.dihedral[e] = std::atan2(norm(cross(nk, nl)), dot(nk, nl));
+  }
+  q.min_dihedral = *std::min_element(q.dihedral.begin(), q.dihedral.end());
+  q.max_dihedral = *std::max_element(q.dihedral.begin(), q.dihedral.end());
+  const double inradius = area > 0 ? 3.0 * std::fabs(q.volume) / area : 0.0;
+  q.aspect_ratio = inradius > 0 ? q.circumradius / (3.0 * inradius) : inf;
+  return q;
+}
+
+}  // namespace snowglobe::refine
