@@ -62,6 +62,11 @@ int run_delaunay(const std::vector<std::string>& args) {
   std::printf("tets        %zu (%zu hull facets)\n", dt.num_finite_tets(), dt.num_ghost_tets());
   std::printf("time        read %.3f s, triangulate %.3f s (%.0f points/s)\n", read_s, tri_s,
               tri_s > 0 ? static_cast<double>(points.size()) / tri_s : 0.0);
+  const auto& ks = dt.stats();
+  const double ins = static_cast<double>(std::max<std::uint64_t>(1, ks.insertions));
+  std::printf("kernel      %.2f walk steps, %.2f cavity tets, %.2f new tets per insertion\n",
+              static_cast<double>(ks.walk_steps) / ins, static_cast<double>(ks.cavity_tets) / ins,
+              static_cast<double>(ks.new_tets) / ins);
   std::printf("memory      %.1f bytes per vertex\n",
               static_cast<double>(dt.memory_bytes()) / static_cast<double>(std::max<std::size_t>(1, dt.num_vertices())));
   if (check) {

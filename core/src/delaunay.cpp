@@ -243,12 +243,22 @@ void Delaunay::clear_marks() const {
   for (TetId t : outside_) mark_[t] = kUnmarked;
 }
 
+// For a tet whose apex (the vertex all new tets share) is in slot s, facet g != s
+// passes through the apex and the edge kApexEdge[s][g] (two other slots).
+constexpr int kApexEdge[4][4][2] = {
+    {{0, 0}, {2, 3}, {1, 3}, {1, 2}},
+    {{2, 3}, {0, 0}, {0, 3}, {0, 2}},
+    {{1, 3}, {0, 3}, {0, 0}, {0, 1}},
+    {{1, 2}, {0, 2}, {0, 1}, {0, 0}},
+};
+
 // Cones every boundary facet of the cavity to the apex, reusing the cavity's slots.
 void Delaunay::stellate(VertexId apex) {
   std::size_t removed_ghosts = 0;
   for (TetId t : cavity_) removed_ghosts += is_ghost(t);
   new_tets_.clear();
   std::size_t reuse = 0, added_ghosts = 0;
+  EdgeTable table = begin_edge_pairing(boundary_.size());
   for (const BoundaryFacet& bf : boundary_) {
     const TetId n = reuse < cavity_.size() ? cavity_[reuse++] : new_tet();
     VertexId tv[4] = {bf.a, bf.b, bf.c, apex};
@@ -264,59 +274,64 @@ void Delaunay::stellate(VertexId apex) {
     }
     std::copy(tv, tv + 4, vertices_mut(n));
     link(half_facet(n, apex_slot), bf.outer);
+    for (int g = 0; g < 4; ++g) {
+      if (g == apex_slot) continue;
+      pair_edge(table, tv[kApexEdge[apex_slot][g][0]], tv[kApexEdge[apex_slot][g][1]], half_facet(n, g));
+    }
+    for (int i = 0; i < 4; ++i)
+      if (tv[i] != kGhost) vertex_tet_[tv[i]] = n;
     new_tets_.push_back(n);
   }
+  end_edge_pairing();
   for (std::size_t i = reuse; i < cavity_.size(); ++i) free_tet(cavity_[i]);
-  pair_apex_facets(new_tets_, apex);
-  for (TetId n : new_tets_) {
-    const VertexId* v = vertices(n);
-    for (int i = 0; i < 4; ++i)
-      if (v[i] != kGhost) vertex_tet_[v[i]] = n;
-  }
   num_ghost_ = num_ghost_ + added_ghosts - removed_ghosts;
   stats_.cavity_tets += cavity_.size();
   stats_.new_tets += new_tets_.size();
   last_tet_ = new_tets_.front();
 }
 
-// Links the facets through the apex of a set of tets that share it: two such facets
-// meet when they have the same edge opposite the apex. Open addressing on the edge.
-void Delaunay::pair_apex_facets(std::span<const TetId> tets, VertexId apex) {
+// Two facets through the apex meet when they have the same edge opposite the apex:
+// open addressing on the edge's vertex pair, cleared after each use.
+Delaunay::EdgeTable Delaunay::begin_edge_pairing(std::size_t tets) {
   std::size_t cap = 16;
-  while (cap < 6 * tets.size()) cap *= 2;
+  int shift = 60;
+  while (cap < 6 * tets) cap *= 2, --shift;
   if (edge_table_.size() < cap) edge_table_.assign(cap, EdgeSlot{kEmptyKey, kNone});
-  int shift = 64;
-  for (std::size_t c = cap; c > 1; c >>= 1) --shift;
   used_slots_.clear();
+  return {cap - 1, shift};
+}
+
+void Delaunay::pair_edge(const EdgeTable& table, VertexId u, VertexId w, HalfFacet h) {
+  const std::uint64_t key = u < w ? (std::uint64_t{u} << 32) | w : (std::uint64_t{w} << 32) | u;
+  for (std::size_t s = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> table.shift);;
+       s = (s + 1) & table.mask) {
+    EdgeSlot& slot = edge_table_[s];
+    if (slot.key == kEmptyKey) {
+      slot = {key, h};
+      used_slots_.push_back(s);
+      return;
+    }
+    if (slot.key == key) {
+      link(slot.h, h);
+      return;
+    }
+  }
+}
+
+void Delaunay::end_edge_pairing() {
+  for (std::size_t s : used_slots_) edge_table_[s].key = kEmptyKey;
+}
+
+void Delaunay::pair_apex_facets(std::span<const TetId> tets, VertexId apex) {
+  const EdgeTable table = begin_edge_pairing(tets.size());
   for (const TetId t : tets) {
     const VertexId* v = vertices(t);
     int a = 0;
     while (v[a] != apex) ++a;
-    for (int g = 0; g < 4; ++g) {
-      if (g == a) continue;
-      // The two vertices other than the apex and v[g].
-      VertexId e[2];
-      int k = 0;
-      for (int i = 0; i < 4; ++i)
-        if (i != a && i != g) e[k++] = v[i];
-      const std::uint64_t key = e[0] < e[1] ? (std::uint64_t{e[0]} << 32) | e[1]
-                                            : (std::uint64_t{e[1]} << 32) | e[0];
-      std::size_t s = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift);
-      for (;; s = (s + 1) & (cap - 1)) {
-        EdgeSlot& slot = edge_table_[s];
-        if (slot.key == kEmptyKey) {
-          slot = {key, half_facet(t, g)};
-          used_slots_.push_back(s);
-          break;
-        }
-        if (slot.key == key) {
-          link(slot.h, half_facet(t, g));
-          break;
-        }
-      }
-    }
+    for (int g = 0; g < 4; ++g)
+      if (g != a) pair_edge(table, v[kApexEdge[a][g][0]], v[kApexEdge[a][g][1]], half_facet(t, g));
   }
-  for (std::size_t s : used_slots_) edge_table_[s].key = kEmptyKey;
+  end_edge_pairing();
 }
 
 // Queries ------------------------------------------------------------------------------

@@ -1,5 +1,7 @@
 #include <snowglobe/core/tet_mesh.hpp>
 
+#include <algorithm>
+
 namespace snowglobe::core {
 
 void TetMesh::set_payload(VertexId v, std::uint32_t value) {
@@ -21,28 +23,33 @@ TetId TetMesh::new_tet() {
     free_.pop_back();
     return t;
   }
-  const auto t = static_cast<TetId>(tet_capacity());
-  vertices_.resize(vertices_.size() + 4, kNone);
-  neighbors_.resize(neighbors_.size() + 4, kNone);
+  const auto t = static_cast<TetId>(num_slots_);
+  if (std::size_t{num_slots_} + 1 > tets_.size()) {
+    // Grow in chunks (within any reserved capacity first): per-tet resizes cost more
+    // than the tet.
+    const std::size_t slots = std::max<std::size_t>(
+        {std::size_t{num_slots_} + 1024, std::size_t{num_slots_} * 3 / 2, tets_.capacity()});
+    tets_.resize(slots, TetRecord{{kNone, kNone, kNone, kNone}, {kNone, kNone, kNone, kNone}});
+  }
+  ++num_slots_;
   return t;
 }
 
 void TetMesh::free_tet(TetId t) {
-  vertices_[4 * std::size_t{t}] = kNone;
+  tets_[t].v[0] = kNone;
   free_.push_back(t);
 }
 
 void TetMesh::reserve(std::size_t vertices, std::size_t tets) {
   coords_.reserve(3 * vertices);
   vertex_tet_.reserve(vertices);
-  vertices_.reserve(4 * tets);
-  neighbors_.reserve(4 * tets);
+  tets_.reserve(tets);
 }
 
 std::size_t TetMesh::memory_bytes() const noexcept {
   return coords_.capacity() * sizeof(double) + vertex_tet_.capacity() * sizeof(TetId) +
-         payload_.capacity() * sizeof(std::uint32_t) + vertices_.capacity() * sizeof(VertexId) +
-         neighbors_.capacity() * sizeof(HalfFacet) + free_.capacity() * sizeof(TetId);
+         payload_.capacity() * sizeof(std::uint32_t) + tets_.capacity() * sizeof(TetRecord) +
+         free_.capacity() * sizeof(TetId);
 }
 
 }  // namespace snowglobe::core

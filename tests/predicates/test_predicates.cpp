@@ -95,6 +95,7 @@ void check_all(Checker& ch, const std::array<P, 5>& p) {
   ch.orient3d(a, b, c, d);
   ch.orient3d(b, c, d, e);
   ch.incircle(a, b, c, d);
+  ch.incircle(b, c, d, e);
   ch.insphere(a, b, c, d, e);
   ch.insphere(e, a, b, c, d);
 }

@@ -161,6 +161,13 @@ class Delaunay : public TetMesh {
   void find_cavity(TetId seed, const double* p, VertexId pid) const;
   void stellate(VertexId apex);
   void pair_apex_facets(std::span<const TetId> tets, VertexId apex);
+  struct EdgeTable {
+    std::size_t mask;
+    int shift;
+  };
+  EdgeTable begin_edge_pairing(std::size_t tets);
+  void pair_edge(const EdgeTable& table, VertexId u, VertexId w, HalfFacet h);
+  void end_edge_pairing();
   void clear_marks() const;
 
   int dimension_ = -1;

@@ -54,11 +54,12 @@ class TetMesh {
   void set_payload(VertexId v, std::uint32_t value);
 
   // Tets -----------------------------------------------------------------------------
-  std::size_t tet_capacity() const noexcept { return neighbors_.size() / 4; }
-  const VertexId* vertices(TetId t) const noexcept { return &vertices_[4 * std::size_t{t}]; }
-  const HalfFacet* neighbors(TetId t) const noexcept { return &neighbors_[4 * std::size_t{t}]; }
-  bool is_dead(TetId t) const noexcept { return vertices_[4 * std::size_t{t}] == kNone; }
-  bool is_ghost(TetId t) const noexcept { return vertices_[4 * std::size_t{t} + 3] == kGhost; }
+  // Number of tet slots in use (live or on the free list); ids are below it.
+  std::size_t tet_capacity() const noexcept { return num_slots_; }
+  const VertexId* vertices(TetId t) const noexcept { return tets_[t].v; }
+  const HalfFacet* neighbors(TetId t) const noexcept { return tets_[t].n; }
+  bool is_dead(TetId t) const noexcept { return tets_[t].v[0] == kNone; }
+  bool is_ghost(TetId t) const noexcept { return tets_[t].v[3] == kGhost; }
   bool is_finite(TetId t) const noexcept { return !is_dead(t) && !is_ghost(t); }
   std::size_t num_live_tets() const noexcept { return tet_capacity() - free_.size(); }
 
@@ -69,20 +70,26 @@ class TetMesh {
   VertexId add_vertex(const double* p);
   TetId new_tet();
   void free_tet(TetId t);
-  VertexId* vertices_mut(TetId t) noexcept { return &vertices_[4 * std::size_t{t}]; }
-  HalfFacet* neighbors_mut(TetId t) noexcept { return &neighbors_[4 * std::size_t{t}]; }
+  VertexId* vertices_mut(TetId t) noexcept { return tets_[t].v; }
+  HalfFacet* neighbors_mut(TetId t) noexcept { return tets_[t].n; }
   void link(HalfFacet a, HalfFacet b) noexcept {
-    neighbors_[a] = b;
-    neighbors_[b] = a;
+    tets_[tet_of(a)].n[facet_of(a)] = b;
+    tets_[tet_of(b)].n[facet_of(b)] = a;
   }
   void reserve(std::size_t vertices, std::size_t tets);
 
   std::vector<double> coords_;
   std::vector<TetId> vertex_tet_;
   std::vector<std::uint32_t> payload_;
-  std::vector<VertexId> vertices_;
-  std::vector<HalfFacet> neighbors_;
+  // A tet's vertices and neighbours side by side: 32 bytes, one cache line holds two
+  // tets, and a walk or cavity step touches one line instead of two.
+  struct TetRecord {
+    VertexId v[4];
+    HalfFacet n[4];
+  };
+  std::vector<TetRecord> tets_;
   std::vector<TetId> free_;
+  std::uint32_t num_slots_ = 0;
 };
 
 }  // namespace snowglobe::core
