@@ -1,0 +1,48 @@
+#pragma once
+// The certified optimizer (DESIGN.md section 4). At an optimum x* of max min_i |x - p_i|
+// over closure(S), some active set of k sites (equidistant from x*) and m primitive
+// surfaces (x* on them), k + m <= 4, satisfies the KKT conditions; when k + m < 4 the
+// gradients are dependent, i.e. x* lies in the affine span of the active sites and ball
+// centres plus the span of the halfspace normals. So every combination reduces to
+// linear equations (bisector, radical and span planes) and at most one sphere: a point,
+// or a line meeting a sphere, whose coordinates lie in Q(sqrt D). Every candidate is
+// then checked exactly — feasible (the formula, in the closure), its active distance the
+// minimum over all sites — and candidates are compared exactly in Q(sqrt D1, sqrt D2).
+//
+// BruteForceEnumerator tries every combination, as the paper states: the reference.
+// Candidates with a non-isolated solution set (degenerate combinations) are skipped;
+// their optimum, if it is one, is reached through a larger active set.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <snowglobe/solver/problem.hpp>
+
+namespace snowglobe::solver {
+
+struct SolverStats {
+  std::uint64_t combinations = 0;  // active sets tried
+  std::uint64_t degenerate = 0;    // skipped: no isolated solution
+  std::uint64_t candidates = 0;    // points found
+  std::uint64_t feasible = 0;      // feasible and with a minimal active distance
+  std::uint64_t exact_comparisons = 0;  // candidate comparisons that needed two radicals
+  double seconds = 0;
+};
+
+struct SolverResult {
+  enum class Status { Optimal, Infeasible, Unbounded };
+  Status status = Status::Infeasible;
+  Vec3 point{};                  // the optimum, rounded to nearest doubles
+  double value_lo = 0, value_hi = 0;  // certified enclosure of max min_i |x - p_i|
+  std::vector<int> active_sites;      // the combination that produced the optimum
+  std::vector<int> active_primitives;
+  bool tie = false;              // another combination reached the same value at another point
+  SolverStats stats;
+};
+
+// Tries every combination of <= 4 active functions and surfaces. Exact; O(C(n + m, 4))
+// candidates for n sites and m primitives.
+SolverResult solve_brute_force(const Problem& problem);
+
+}  // namespace snowglobe::solver

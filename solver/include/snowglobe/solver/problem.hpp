@@ -1,0 +1,73 @@
+#pragma once
+// A Steiner-placement problem as the solver sees it — points, balls, halfspaces and a
+// Boolean formula over them, never a mesh (DESIGN.md section 4):
+//
+//     maximise  F(x) = min_i |x - p_i|   subject to  x in closure(S),
+//
+// where S is given by a formula over primitives g_j(x) <= 0 (inside a ball:
+// |x - c|² - r² <= 0; inside a halfspace: n.x - d <= 0), combined with and / or / not.
+// The snow globe, the picking region and "outside each forbidden region"
+// ((B+ xor B-) and slab) are all such formulas. Coordinates are doubles, hence exact
+// rationals; every decision the solver makes about them is exact.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace snowglobe::solver {
+
+using Vec3 = std::array<double, 3>;
+
+struct Primitive {
+  enum class Kind : std::uint8_t { Ball, Halfspace };
+  Kind kind;
+  Vec3 v;    // ball: centre; halfspace: normal
+  double s;  // ball: radius; halfspace: offset d in n.x <= d
+};
+
+// A node of the constraint formula. Leaves test one primitive.
+struct Formula {
+  enum class Op : std::uint8_t { Inside, Outside, And, Or, Not };
+  Op op;
+  int primitive = -1;         // leaves
+  std::vector<int> children;  // indices of nodes (And, Or: any number; Not: one)
+};
+
+class Problem {
+ public:
+  // Distance functions.
+  int add_site(const Vec3& p);
+  // Primitives (their boundary surfaces are what constraints can make active).
+  int add_ball(const Vec3& centre, double radius);
+  int add_halfspace(const Vec3& normal, double offset);
+  // Formula nodes; set_feasible_region names the root (default: no constraint).
+  int inside(int primitive);
+  int outside(int primitive);
+  int all_of(std::vector<int> nodes);
+  int any_of(std::vector<int> nodes);
+  int negation(int node);
+  // (B1 xor B2) and slab |n.x - d| < w: the forbidden region of DESIGN.md section 3.
+  int forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double r2, const Vec3& n, double d,
+                       double half_width);
+  void set_feasible_region(int root) { root_ = root; }
+
+  const std::vector<Vec3>& sites() const noexcept { return sites_; }
+  const std::vector<Primitive>& primitives() const noexcept { return primitives_; }
+  const std::vector<Formula>& nodes() const noexcept { return nodes_; }
+  int root() const noexcept { return root_; }
+
+  // Evaluates the formula given each primitive's side: -1 inside, +1 outside, 0 on the
+  // boundary. A boundary primitive may be taken on either side (the closure of S):
+  // true when some choice of sides for the zero entries satisfies the formula.
+  bool contains(const std::vector<int>& primitive_signs) const;
+
+ private:
+  bool eval(int node, const std::vector<int>& signs) const;
+  std::vector<Vec3> sites_;
+  std::vector<Primitive> primitives_;
+  std::vector<Formula> nodes_;
+  int root_ = -1;
+};
+
+}  // namespace snowglobe::solver

@@ -1,0 +1,82 @@
+#include <snowglobe/solver/problem.hpp>
+
+#include <stdexcept>
+
+namespace snowglobe::solver {
+
+int Problem::add_site(const Vec3& p) {
+  sites_.push_back(p);
+  return static_cast<int>(sites_.size()) - 1;
+}
+int Problem::add_ball(const Vec3& centre, double radius) {
+  if (!(radius > 0)) throw std::invalid_argument("ball radius must be positive");
+  primitives_.push_back({Primitive::Kind::Ball, centre, radius});
+  return static_cast<int>(primitives_.size()) - 1;
+}
+int Problem::add_halfspace(const Vec3& normal, double offset) {
+  if (normal[0] == 0 && normal[1] == 0 && normal[2] == 0) throw std::invalid_argument("halfspace normal is zero");
+  primitives_.push_back({Primitive::Kind::Halfspace, normal, offset});
+  return static_cast<int>(primitives_.size()) - 1;
+}
+int Problem::inside(int primitive) {
+  nodes_.push_back({Formula::Op::Inside, primitive, {}});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::outside(int primitive) {
+  nodes_.push_back({Formula::Op::Outside, primitive, {}});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::all_of(std::vector<int> nodes) {
+  nodes_.push_back({Formula::Op::And, -1, std::move(nodes)});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::any_of(std::vector<int> nodes) {
+  nodes_.push_back({Formula::Op::Or, -1, std::move(nodes)});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::negation(int node) {
+  nodes_.push_back({Formula::Op::Not, -1, {node}});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+
+int Problem::forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double r2, const Vec3& n, double d,
+                              double half_width) {
+  const int b1 = add_ball(c1, r1), b2 = add_ball(c2, r2);
+  const int lo = add_halfspace({-n[0], -n[1], -n[2]}, half_width - d);  // n.x >= d - w
+  const int hi = add_halfspace(n, d + half_width);                      // n.x <= d + w
+  const int x_or = any_of({all_of({inside(b1), outside(b2)}), all_of({outside(b1), inside(b2)})});
+  return all_of({x_or, inside(lo), inside(hi)});
+}
+
+bool Problem::eval(int node, const std::vector<int>& signs) const {
+  const Formula& f = nodes_[static_cast<std::size_t>(node)];
+  switch (f.op) {
+    case Formula::Op::Inside: return signs[static_cast<std::size_t>(f.primitive)] < 0;
+    case Formula::Op::Outside: return signs[static_cast<std::size_t>(f.primitive)] > 0;
+    case Formula::Op::Not: return !eval(f.children[0], signs);
+    case Formula::Op::And:
+      for (int c : f.children)
+        if (!eval(c, signs)) return false;
+      return true;
+    case Formula::Op::Or:
+      for (int c : f.children)
+        if (eval(c, signs)) return true;
+      return false;
+  }
+  return false;
+}
+
+bool Problem::contains(const std::vector<int>& primitive_signs) const {
+  if (root_ < 0) return true;
+  std::vector<int> zeros;
+  for (std::size_t i = 0; i < primitive_signs.size(); ++i)
+    if (primitive_signs[i] == 0) zeros.push_back(static_cast<int>(i));
+  std::vector<int> signs = primitive_signs;
+  for (std::uint32_t choice = 0; choice < (1u << zeros.size()); ++choice) {
+    for (std::size_t k = 0; k < zeros.size(); ++k) signs[static_cast<std::size_t>(zeros[k])] = (choice >> k) & 1u ? 1 : -1;
+    if (eval(root_, signs)) return true;
+  }
+  return false;
+}
+
+}  // namespace snowglobe::solver

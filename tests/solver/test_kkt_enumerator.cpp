@@ -1,0 +1,175 @@
+// The brute-force KKT enumerator: analytic optima, infeasible and unbounded problems,
+// degenerate configurations, and random snow-globe-like instances against dense
+// sampling of the feasible set (no sample may beat the certified optimum).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <snowglobe/solver/kkt_enumerator.hpp>
+
+#include "support/random.hpp"
+
+namespace ss = snowglobe::solver;
+namespace st = snowglobe::testing;
+using Status = ss::SolverResult::Status;
+
+namespace {
+
+double min_distance(const ss::Problem& p, const ss::Vec3& x) {
+  double best = INFINITY;
+  for (const auto& s : p.sites()) best = std::min(best, std::hypot(x[0] - s[0], x[1] - s[1], x[2] - s[2]));
+  return best;
+}
+
+// Feasibility at a sample point in double precision (a sample a rounding error outside
+// the region only moves the value by that much, far below the test tolerance).
+bool feasible(const ss::Problem& p, const ss::Vec3& x) {
+  std::vector<int> signs;
+  for (const auto& pr : p.primitives()) {
+    double g;
+    if (pr.kind == ss::Primitive::Kind::Ball) {
+      g = std::pow(x[0] - pr.v[0], 2) + std::pow(x[1] - pr.v[1], 2) + std::pow(x[2] - pr.v[2], 2) - pr.s * pr.s;
+    } else {
+      g = pr.v[0] * x[0] + pr.v[1] * x[1] + pr.v[2] * x[2] - pr.s;
+    }
+    signs.push_back(g < 0 ? -1 : (g > 0 ? 1 : 0));
+  }
+  return p.contains(signs);
+}
+
+}  // namespace
+
+TEST(KktEnumerator, AntipodeOfASinglePointInABall) {
+  ss::Problem p;
+  p.add_site({0.3, 0, 0});
+  p.set_feasible_region(p.inside(p.add_ball({0, 0, 0}, 1.0)));
+  const ss::SolverResult r = ss::solve_brute_force(p);
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_DOUBLE_EQ(r.point[0], -1.0);
+  EXPECT_DOUBLE_EQ(r.point[1], 0.0);
+  EXPECT_LE(r.value_lo, 1.3);
+  EXPECT_GE(r.value_hi, 1.3);
+  EXPECT_LT(r.value_hi - r.value_lo, 1e-15);
+  EXPECT_EQ(r.active_sites.size(), 1u);
+  EXPECT_EQ(r.active_primitives.size(), 1u);
+  EXPECT_FALSE(r.tie);
+}
+
+TEST(KktEnumerator, CentreOfABallAmongSymmetricPoints) {
+  // Six cospherical sites: the optimum (the centre, value 1) is reached by many
+  // combinations, all at the same point, so it is not a tie.
+  ss::Problem p;
+  for (int k = 0; k < 3; ++k)
+    for (double s : {-1.0, 1.0}) {
+      ss::Vec3 v{0, 0, 0};
+      v[static_cast<std::size_t>(k)] = s;
+      p.add_site(v);
+    }
+  p.set_feasible_region(p.inside(p.add_ball({0, 0, 0}, 0.5)));
+  const ss::SolverResult r = ss::solve_brute_force(p);
+  ASSERT_EQ(r.status, Status::Optimal);
+  for (double c : r.point) EXPECT_EQ(c, 0.0);
+  EXPECT_LE(r.value_lo, 1.0);
+  EXPECT_GE(r.value_hi, 1.0);
+  EXPECT_FALSE(r.tie);
+  EXPECT_GT(r.stats.degenerate, 0u) << "cospherical sites make some combinations degenerate";
+}
+
+TEST(KktEnumerator, TwoPointsAndAHalfspace) {
+  // Sites at (+-1, 0, 0), region: unit ball around (0, 0, 0) and z <= 0.25. Every
+  // point of the circle x = 0, y² + z² = 1 below z = 0.25 is optimal (value sqrt 2):
+  // a continuum of optima, reported as a tie.
+  ss::Problem p;
+  p.add_site({-1, 0, 0});
+  p.add_site({1, 0, 0});
+  const int ball = p.add_ball({0, 0, 0}, 1.0), half = p.add_halfspace({0, 0, 1}, 0.25);
+  p.set_feasible_region(p.all_of({p.inside(ball), p.inside(half)}));
+  const ss::SolverResult r = ss::solve_brute_force(p);
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_EQ(r.point[0], 0.0);
+  EXPECT_NEAR(std::hypot(r.point[1], r.point[2]), 1.0, 1e-15);
+  EXPECT_LE(r.point[2], 0.25);
+  EXPECT_NEAR(r.value_lo, std::sqrt(2.0), 1e-15);
+  EXPECT_TRUE(r.tie);
+}
+
+TEST(KktEnumerator, InfeasibleAndUnboundedProblems) {
+  ss::Problem empty;
+  empty.add_site({0, 0, 0});
+  const int inner = empty.add_ball({0, 0, 0}, 1.0), outer = empty.add_ball({0, 0, 0}, 2.0);
+  empty.set_feasible_region(empty.all_of({empty.inside(inner), empty.outside(outer)}));
+  EXPECT_EQ(ss::solve_brute_force(empty).status, Status::Infeasible);
+
+  ss::Problem open;
+  open.add_site({0, 0, 0});
+  open.set_feasible_region(open.outside(open.add_ball({0, 0, 0}, 1.0)));
+  EXPECT_EQ(ss::solve_brute_force(open).status, Status::Unbounded);
+}
+
+TEST(KktEnumerator, TangentBallsOptimumOnTheBoundary) {
+  // Inside the unit ball and outside a ball tangent to it at (1, 0, 0); one site at
+  // (0.5, 0, 0): the farthest feasible point is (-1, 0, 0).
+  ss::Problem p;
+  p.add_site({0.5, 0, 0});
+  const int a = p.add_ball({0, 0, 0}, 1.0), b = p.add_ball({2, 0, 0}, 1.0);
+  p.set_feasible_region(p.all_of({p.inside(a), p.outside(b)}));
+  const ss::SolverResult r = ss::solve_brute_force(p);
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_DOUBLE_EQ(r.point[0], -1.0);
+  EXPECT_NEAR(r.value_lo, 1.5, 1e-15);
+}
+
+TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
+  st::Rng rng(st::test_seed(4201));
+  const long instances = st::scaled(120);
+  long infeasible = 0, ties = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    const int n = 3 + static_cast<int>(k % 5);
+    for (int i = 0; i < n; ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+    // Snow globe and picking region: two balls; forbidden regions: lens-shaped
+    // symmetric differences cut by a slab.
+    const ss::Vec3 c{rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)};
+    const double R = rng.uniform(0.4, 1.0);
+    const int globe = p.add_ball(c, R);
+    const int pick = p.add_ball({c[0] + rng.uniform(-0.2, 0.2), c[1], c[2]}, R * rng.uniform(0.7, 1.2));
+    std::vector<int> all{p.inside(globe), p.inside(pick)};
+    const int forbidden = static_cast<int>(k % 3);
+    for (int f = 0; f < forbidden; ++f) {
+      const ss::Vec3 n0{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+      const double h = rng.uniform(0.05, 0.3);
+      const ss::Vec3 q{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+      const double len = std::hypot(n0[0], n0[1], n0[2]);
+      const ss::Vec3 u{n0[0] / len, n0[1] / len, n0[2] / len};
+      const double rr = rng.uniform(0.3, 0.8);
+      const int region = p.forbidden_region({q[0] + h * u[0], q[1] + h * u[1], q[2] + h * u[2]}, rr,
+                                            {q[0] - h * u[0], q[1] - h * u[1], q[2] - h * u[2]}, rr, u,
+                                            u[0] * q[0] + u[1] * q[1] + u[2] * q[2], rng.uniform(0.05, 0.2));
+      all.push_back(p.negation(region));
+    }
+    p.set_feasible_region(p.all_of(all));
+    const ss::SolverResult r = ss::solve_brute_force(p);
+    // Dense sampling of the bounding ball.
+    double sampled_best = -1;
+    for (int s = 0; s < 4000; ++s) {
+      ss::Vec3 x;
+      do {
+        for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] = rng.uniform(-1, 1);
+      } while (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > 1);
+      for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] = c[static_cast<std::size_t>(i)] + R * x[static_cast<std::size_t>(i)];
+      if (feasible(p, x)) sampled_best = std::max(sampled_best, min_distance(p, x));
+    }
+    if (r.status == Status::Infeasible) {
+      ++infeasible;
+      ASSERT_LT(sampled_best, 0) << "instance " << k << ": infeasible, yet a sample is feasible";
+      continue;
+    }
+    ASSERT_EQ(r.status, Status::Optimal) << "instance " << k;
+    ties += r.tie;
+    ASSERT_LE(sampled_best, r.value_hi + 1e-9) << "instance " << k << ": a sample beats the optimum";
+    // The returned point achieves the value (up to rounding to doubles).
+    ASSERT_NEAR(min_distance(p, r.point), 0.5 * (r.value_lo + r.value_hi), 1e-12) << "instance " << k;
+    ASSERT_LE(r.value_hi - r.value_lo, 1e-14 * std::max(1.0, r.value_hi));
+  }
+  std::printf("[ kkt      ] %ld instances, %ld infeasible, %ld ties\n", instances, infeasible, ties);
+}
