@@ -1,6 +1,7 @@
 #include <snowglobe/solver/kkt_enumerator.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <functional>
 #include <optional>
@@ -11,345 +12,636 @@ namespace snowglobe::solver {
 
 namespace {
 
-using Q3 = std::array<Rational, 3>;
+using DI = DoubleInterval;
+template <class T>
+using V3 = std::array<T, 3>;
 
-Q3 q3(const Vec3& v) { return {to_rational(v[0]), to_rational(v[1]), to_rational(v[2])}; }
-Rational dot(const Q3& a, const Q3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Q3 sub(const Q3& a, const Q3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Q3 cross(const Q3& a, const Q3& b) {
+template <class T>
+T dot(const V3<T>& a, const V3<T>& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+template <class T>
+V3<T> sub(const V3<T>& a, const V3<T>& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+template <class T>
+V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-bool is_zero(const Q3& a) { return a[0] == 0 && a[1] == 0 && a[2] == 0; }
 
-// Sign of u + v sqrt(D), D >= 0, exactly.
+// What is known about a sign: exact for rationals; intervals may not know.
+enum class Sgn { Neg, Zero, Pos, Unknown };
+Sgn sgn(const Rational& x) { return x.sign() < 0 ? Sgn::Neg : (x.sign() > 0 ? Sgn::Pos : Sgn::Zero); }
+Sgn sgn(const DI& x) {
+  if (x.lo() > 0) return Sgn::Pos;
+  if (x.hi() < 0) return Sgn::Neg;
+  if (x.lo() == 0 && x.hi() == 0) return Sgn::Zero;
+  return Sgn::Unknown;
+}
+int as_int(Sgn s) { return s == Sgn::Neg ? -1 : (s == Sgn::Pos ? 1 : 0); }
+
+// The problem's numbers in arithmetic T: sites, primitive data, and for each primitive
+// g(x) = alpha |x|² + beta . x + gamma (ball: |x - c|² - r², halfspace: n.x - d).
+template <class T>
+struct Inputs {
+  std::vector<V3<T>> P, C;
+  std::vector<T> P2;     // |p|²
+  std::vector<T> Cterm;  // ball: |c|² - r²; halfspace: d
+  std::vector<bool> ball;
+};
+
+template <class T>
+T lift(double x);
+template <>
+Rational lift<Rational>(double x) {
+  return to_rational(x);
+}
+template <>
+DI lift<DI>(double x) {
+  return DI(x);
+}
+
+template <class T>
+Inputs<T> make_inputs(const Problem& pr) {
+  Inputs<T> in;
+  for (const Vec3& p : pr.sites()) {
+    in.P.push_back({lift<T>(p[0]), lift<T>(p[1]), lift<T>(p[2])});
+    in.P2.push_back(dot(in.P.back(), in.P.back()));
+  }
+  for (const Primitive& q : pr.primitives()) {
+    in.C.push_back({lift<T>(q.v[0]), lift<T>(q.v[1]), lift<T>(q.v[2])});
+    const bool ball = q.kind == Primitive::Kind::Ball;
+    in.ball.push_back(ball);
+    const T s = lift<T>(q.s);
+    in.Cterm.push_back(ball ? dot(in.C.back(), in.C.back()) - s * s : s);
+  }
+  return in;
+}
+
+// The linear equations of a combination and the point or line they define.
+template <class T>
+struct Solved {
+  enum Kind { Point, Line, Degenerate, Unknown } kind = Degenerate;
+  V3<T> x0, d;
+  int quadric = -1;
+};
+
+template <class T>
+Sgn vector_zero(const V3<T>& v) {  // Zero: all exactly 0; Pos: certainly nonzero
+  bool unknown = false;
+  for (const T& c : v) {
+    const Sgn s = sgn(c);
+    if (s == Sgn::Pos || s == Sgn::Neg) return Sgn::Pos;
+    unknown |= s == Sgn::Unknown;
+  }
+  return unknown ? Sgn::Unknown : Sgn::Zero;
+}
+
+// The bounding ball of the region, for recognising solutions that lie outside it.
+struct Bound {
+  Vec3 centre{};
+  double radius = 0;
+};
+
+// Whether x = numerator / det, with det possibly 0, certainly lies outside the bound:
+// |x_k| >= |N_k| / max|det| > |c_k| + r for some k. Then the system is singular (no
+// isolated solution) or its solution is infeasible; either way there is no candidate.
+bool far_outside(const DI& det, const V3<DI>& numerator, const Bound& b) {
+  const double dmax = std::max(std::fabs(det.lo()), std::fabs(det.hi()));
+  for (std::size_t k = 0; k < 3; ++k) {
+    const DI& n = numerator[k];
+    const double nmin = n.lo() > 0 ? n.lo() : (n.hi() < 0 ? -n.hi() : 0.0);
+    if (nmin > 0 && nmin > (std::fabs(b.centre[k]) + b.radius) * dmax * (1 + 1e-12)) return true;
+  }
+  return false;
+}
+bool far_outside(const Rational&, const V3<Rational>&, const Bound&) { return false; }
+
+// Whether the line a1.x = b1, a2.x = b2 certainly misses the bounding ball. On the
+// line F(x) = (a2.x - b2)|a1|² - (a1.x - b1)(a1.a2) vanishes; F is affine with gradient
+// G = a2|a1|² - a1(a1.a2), the part of a2 orthogonal to a1, small for nearly parallel
+// planes. |F(c)| > |G| r means F has no zero in the ball, so neither has the line.
+bool line_misses(const V3<DI>& a1, const DI& b1, const V3<DI>& a2, const DI& b2, const Bound& b) {
+  const V3<DI> c{DI(b.centre[0]), DI(b.centre[1]), DI(b.centre[2])};
+  const DI n11 = dot(a1, a1), n12 = dot(a1, a2);
+  const DI F = (dot(a2, c) - b2) * n11 - (dot(a1, c) - b1) * n12;
+  const V3<DI> G{a2[0] * n11 - a1[0] * n12, a2[1] * n11 - a1[1] * n12, a2[2] * n11 - a1[2] * n12};
+  return (sqr(F) - dot(G, G) * DI(b.radius * b.radius)).lo() > 0 && b.radius >= 0;
+}
+bool line_misses(const V3<Rational>&, const Rational&, const V3<Rational>&, const Rational&, const Bound&) {
+  return false;
+}
+
+template <class T>
+Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound) {
+  Solved<T> out;
+  std::vector<V3<T>> rows;
+  std::vector<T> rhs;
+  const V3<T>& p0 = in.P[static_cast<std::size_t>(K[0])];
+  const T two = lift<T>(2.0);
+  for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
+    const auto I = static_cast<std::size_t>(K[i]);
+    const V3<T> d = sub(in.P[I], p0);
+    rows.push_back({two * d[0], two * d[1], two * d[2]});
+    rhs.push_back(in.P2[I] - in.P2[static_cast<std::size_t>(K[0])]);
+  }
+  for (int j : M) {
+    const auto J = static_cast<std::size_t>(j);
+    if (!in.ball[J]) {
+      rows.push_back(in.C[J]);
+      rhs.push_back(in.Cterm[J]);
+    } else if (out.quadric < 0) {
+      out.quadric = j;
+    } else {  // radical plane of two spheres
+      const auto Q = static_cast<std::size_t>(out.quadric);
+      const V3<T> d = sub(in.C[J], in.C[Q]);
+      rows.push_back({two * d[0], two * d[1], two * d[2]});
+      rhs.push_back(in.Cterm[J] - in.Cterm[Q]);
+    }
+  }
+  if (K.size() + M.size() < 4) {
+    // Stationarity: x in p0 + span(p_i - p0, ball centres - p0, halfspace normals).
+    std::vector<V3<T>> span;
+    for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(in.P[static_cast<std::size_t>(K[i])], p0));
+    for (int j : M) span.push_back(in.ball[static_cast<std::size_t>(j)] ? sub(in.C[static_cast<std::size_t>(j)], p0) : in.C[static_cast<std::size_t>(j)]);
+    std::vector<V3<T>> normals;
+    const T zero = lift<T>(0.0), one = lift<T>(1.0);
+    if (span.empty()) {
+      normals = {{one, zero, zero}, {zero, one, zero}, {zero, zero, one}};
+    } else if (span.size() == 1) {
+      const Sgn z = vector_zero(span[0]);
+      if (z != Sgn::Pos) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+      // Two independent normals: cross with the axis of the smallest component's
+      // magnitude... any axis whose cross product is certainly nonzero works.
+      const V3<T> axes[3] = {{one, zero, zero}, {zero, one, zero}, {zero, zero, one}};
+      V3<T> w1{};
+      bool found = false;
+      for (const V3<T>& e : axes) {
+        w1 = cross(span[0], e);
+        if (vector_zero(w1) == Sgn::Pos) {
+          found = true;
+          break;
+        }
+      }
+      if (!found) {
+        out.kind = Solved<T>::Unknown;
+        return out;
+      }
+      normals = {w1, cross(span[0], w1)};
+    } else if (span.size() == 2) {
+      const V3<T> w = cross(span[0], span[1]);
+      const Sgn z = vector_zero(w);
+      if (z != Sgn::Pos) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+      normals = {w};
+    } else {
+      const Sgn z = sgn(dot(span[0], cross(span[1], span[2])));
+      if (z == Sgn::Zero || z == Sgn::Unknown) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+    }
+    for (const V3<T>& w : normals) {
+      rows.push_back(w);
+      rhs.push_back(dot(w, p0));
+    }
+  }
+  // Cramer's rule on three rows (a line adds the direction d with right side 0).
+  auto cramer = [&](const V3<T>& a, const V3<T>& b, const V3<T>& c, const T& ra, const T& rb, const T& rc,
+                    V3<T>& x) -> Sgn {
+    const T det = dot(a, cross(b, c));
+    const Sgn s = sgn(det);
+    if (s == Sgn::Zero) return s;
+    // x = (ra (b x c) + rb (c x a) + rc (a x b)) / det
+    const V3<T> bc = cross(b, c), ca = cross(c, a), ab = cross(a, b);
+    V3<T> num;
+    for (std::size_t k = 0; k < 3; ++k) num[k] = ra * bc[k] + rb * ca[k] + rc * ab[k];
+    if (s == Sgn::Unknown) return far_outside(det, num, bound) ? Sgn::Zero : s;
+    for (std::size_t k = 0; k < 3; ++k) x[k] = num[k] / det;
+    return Sgn::Pos;
+  };
+  if (out.quadric < 0 && rows.size() == 3) {
+    const Sgn s = cramer(rows[0], rows[1], rows[2], rhs[0], rhs[1], rhs[2], out.x0);
+    out.kind = s == Sgn::Pos ? Solved<T>::Point : (s == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown);
+    return out;
+  }
+  if (out.quadric >= 0 && rows.size() == 2) {
+    out.d = cross(rows[0], rows[1]);
+    Sgn s = cramer(rows[0], rows[1], out.d, rhs[0], rhs[1], lift<T>(0.0), out.x0);
+    // Nearly parallel planes (a lens's radical plane and its slab): the intervals cannot
+    // solve, but can show the line far from the region.
+    if (s == Sgn::Unknown && line_misses(rows[0], rhs[0], rows[1], rhs[1], bound)) s = Sgn::Zero;
+    out.kind = s == Sgn::Pos ? Solved<T>::Line : (s == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown);
+    return out;
+  }
+  out.kind = Solved<T>::Degenerate;
+  return out;
+}
+
+// Exact candidate X + Y sqrt(D).
+struct Exact {
+  V3<Rational> X, Y;
+  Rational D;
+};
+
 int sign_with_root(const Rational& u, const Rational& v, const Rational& D) {
   const int su = u.sign(), sv = (D == 0) ? 0 : v.sign();
   if (sv == 0) return su;
   if (su == 0) return sv;
   if (su == sv) return su;
-  const Rational uu = u * u, vv = v * v * D;  // |u| against |v| sqrt(D)
+  const Rational uu = u * u, vv = v * v * D;
   const int c = uu.compare(vv);
   return c > 0 ? su : (c < 0 ? sv : 0);
 }
-
-// A candidate point X + Y sqrt(D) (Y = 0 and D = 0 for rational points).
-struct Candidate {
-  Q3 X, Y;
-  Rational D;
-};
-
-// g(x) = alpha |x|² + beta . x + gamma at a candidate, as u + v sqrt(D).
-std::pair<Rational, Rational> quadratic_at(const Candidate& c, const Rational& alpha, const Q3& beta,
-                                           const Rational& gamma) {
-  const Rational u = alpha * (dot(c.X, c.X) + c.D * dot(c.Y, c.Y)) + dot(beta, c.X) + gamma;
-  const Rational v = 2 * alpha * dot(c.X, c.Y) + dot(beta, c.Y);
-  return {u, v};
-}
-
-// Sign of A + B sqrt(D1) + C sqrt(D2), exactly: compare A + B sqrt(D1) with -C sqrt(D2)
-// by squaring once, which leaves one radical.
 int sign_two_roots(const Rational& A, const Rational& B, const Rational& D1, const Rational& C, const Rational& D2) {
   const int sw = sign_with_root(A, B, D1);
   const int sc = (D2 == 0) ? 0 : C.sign();
   if (sc == 0) return sw;
   if (sw == 0) return sc;
   if (sw == sc) return sw;
-  // Opposite signs: compare (A + B sqrt D1)² = A² + B² D1 + 2 A B sqrt D1 with C² D2.
   const int c = sign_with_root(A * A + B * B * D1 - C * C * D2, 2 * A * B, D1);
   return c > 0 ? sw : (c < 0 ? sc : 0);
 }
-
-// Solves the linear rows a_i . x = b_i (2 or 3 of them) exactly: a unique point
-// (dimension 0), a line x0 + s d (dimension 1), or nothing usable.
-struct LinearSolution {
-  int dimension = -1;  // -1: inconsistent or degenerate
-  Q3 x0, d;
-};
-
-LinearSolution solve_rows(std::vector<Q3> a, std::vector<Rational> b) {
-  LinearSolution sol;
-  const std::size_t r = a.size();
-  // Gaussian elimination with exact pivots.
-  std::vector<int> pivot_col;
-  std::size_t row = 0;
-  for (int col = 0; col < 3 && row < r; ++col) {
-    std::size_t p = row;
-    while (p < r && a[p][static_cast<std::size_t>(col)] == 0) ++p;
-    if (p == r) continue;
-    std::swap(a[p], a[row]);
-    std::swap(b[p], b[row]);
-    for (std::size_t i = 0; i < r; ++i) {
-      if (i == row || a[i][static_cast<std::size_t>(col)] == 0) continue;
-      const Rational f = a[i][static_cast<std::size_t>(col)] / a[row][static_cast<std::size_t>(col)];
-      for (int k = 0; k < 3; ++k) a[i][static_cast<std::size_t>(k)] -= f * a[row][static_cast<std::size_t>(k)];
-      b[i] -= f * b[row];
-    }
-    pivot_col.push_back(col);
-    ++row;
-  }
-  for (std::size_t i = row; i < r; ++i)
-    if (b[i] != 0) return sol;  // inconsistent
-  if (row != r) return sol;    // dependent equations: not the generic count
-  sol.x0 = {0, 0, 0};
-  for (std::size_t i = 0; i < row; ++i) {
-    const auto c = static_cast<std::size_t>(pivot_col[i]);
-    sol.x0[c] = b[i] / a[i][c];
-  }
-  if (row == 3) {
-    sol.dimension = 0;
-    return sol;
-  }
-  // One free column f: d has d[f] = 1 and solves the homogeneous system.
-  int free_col = 0;
-  while (std::find(pivot_col.begin(), pivot_col.end(), free_col) != pivot_col.end()) ++free_col;
-  sol.d = {0, 0, 0};
-  sol.d[static_cast<std::size_t>(free_col)] = 1;
-  for (std::size_t i = 0; i < row; ++i) {
-    const auto c = static_cast<std::size_t>(pivot_col[i]);
-    sol.d[c] = -a[i][static_cast<std::size_t>(free_col)] / a[i][c];
-  }
-  sol.dimension = 1;
-  return sol;
+std::pair<Rational, Rational> quadratic_at(const Exact& c, const Rational& alpha, const V3<Rational>& beta,
+                                           const Rational& gamma) {
+  return {alpha * (dot(c.X, c.X) + c.D * dot(c.Y, c.Y)) + dot(beta, c.X) + gamma,
+          2 * alpha * dot(c.X, c.Y) + dot(beta, c.Y)};
 }
 
-// A basis of the orthogonal complement of span(vectors), exactly; nullopt when the
-// vectors do not span the expected dimension.
-std::optional<std::vector<Q3>> orthogonal_complement(const std::vector<Q3>& vectors, std::size_t expected_dim) {
-  std::vector<Q3> basis;
-  for (const Q3& v : vectors) {
-    if (is_zero(v)) return std::nullopt;
-    if (basis.size() == 1 && is_zero(cross(basis[0], v))) return std::nullopt;
-    if (basis.size() == 2 && dot(cross(basis[0], basis[1]), v) == 0) return std::nullopt;
-    basis.push_back(v);
+std::vector<Exact> exact_candidates(const Solved<Rational>& s, const Inputs<Rational>& in) {
+  if (s.kind == Solved<Rational>::Point) return {{s.x0, {0, 0, 0}, 0}};
+  const auto Q = static_cast<std::size_t>(s.quadric);
+  const V3<Rational> w = sub(s.x0, in.C[Q]);
+  const Rational A = dot(s.d, s.d), B = 2 * dot(s.d, w);
+  // |x0 + s d - c|² = r² with r² = |c|² - Cterm.
+  const Rational r2 = dot(in.C[Q], in.C[Q]) - in.Cterm[Q];
+  const Rational Cc = dot(w, w) - r2;
+  const Rational D = B * B - 4 * A * Cc;
+  if (D < 0) return {};
+  Exact e;
+  for (std::size_t k = 0; k < 3; ++k) {
+    e.X[k] = s.x0[k] - s.d[k] * B / (2 * A);
+    e.Y[k] = D == 0 ? Rational(0) : s.d[k] / (2 * A);
   }
-  if (basis.size() != expected_dim) return std::nullopt;
-  if (basis.empty()) return std::vector<Q3>{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  if (basis.size() == 1) {
-    const Q3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-    Q3 w1{0, 0, 0};
-    for (const Q3& e : axes)
-      if (!is_zero(w1 = cross(basis[0], e))) break;
-    return std::vector<Q3>{w1, cross(basis[0], w1)};
-  }
-  if (basis.size() == 2) return std::vector<Q3>{cross(basis[0], basis[1])};
-  return std::vector<Q3>{};
+  e.D = D;
+  if (D == 0) return {e};
+  Exact f = e;
+  for (auto& y : f.Y) y = -y;
+  return {e, f};  // s = (-B + sqrt D) / 2A first, as in interval_candidates
 }
 
-struct Best {
-  bool found = false;
-  Candidate point;
-  Rational t2u, t2v;  // objective t² = t2u + t2v sqrt(D)
-  std::vector<int> sites, prims;
-  bool tie = false;
-};
-
-double to_double_root(const Rational& X, const Rational& Y, const Rational& D) {
-  if (Y == 0 || D == 0) return to_double(X);
-  const MpfrInterval v = MpfrInterval(X, 256) + MpfrInterval(Y, 256) * sqrt(MpfrInterval(D, 256));
-  return 0.5 * v.lo_double() + 0.5 * v.hi_double();
+// Interval candidates, same order as exact_candidates; nullopt when unknown.
+std::optional<std::vector<V3<DI>>> interval_candidates(const Solved<DI>& s, const Inputs<DI>& in) {
+  if (s.kind == Solved<DI>::Point) return std::vector<V3<DI>>{s.x0};
+  const auto Q = static_cast<std::size_t>(s.quadric);
+  const V3<DI> w = sub(s.x0, in.C[Q]);
+  const DI r2 = dot(in.C[Q], in.C[Q]) - in.Cterm[Q];
+  const DI A = dot(s.d, s.d), B = DI(2.0) * dot(s.d, w), Cc = dot(w, w) - r2;
+  const DI D = B * B - DI(4.0) * A * Cc;
+  const Sgn sd = sgn(D), sa = sgn(A);
+  if (sa != Sgn::Pos) return std::nullopt;
+  if (sd == Sgn::Neg) return std::vector<V3<DI>>{};
+  if (sd != Sgn::Pos) return std::nullopt;
+  const DI root = sqrt(D), den = DI(2.0) * A;
+  std::vector<V3<DI>> out;
+  for (const DI& sroot : {root, -root}) {
+    const DI t = (-B + sroot) / den;
+    out.push_back({s.x0[0] + t * s.d[0], s.x0[1] + t * s.d[1], s.x0[2] + t * s.d[2]});
+  }
+  return out;
 }
 
-// Whether the formula confines x to a ball (an Inside(ball) leaf under a chain of Ands).
-bool bounded(const Problem& p, int node) {
-  if (node < 0) return false;
+// Whether the formula confines x to a ball: the first Inside(ball) under a chain of Ands.
+int bounding_ball(const Problem& p, int node) {
+  if (node < 0) return -1;
   const Formula& f = p.nodes()[static_cast<std::size_t>(node)];
-  if (f.op == Formula::Op::Inside) return p.primitives()[static_cast<std::size_t>(f.primitive)].kind == Primitive::Kind::Ball;
+  if (f.op == Formula::Op::Inside)
+    return p.primitives()[static_cast<std::size_t>(f.primitive)].kind == Primitive::Kind::Ball ? f.primitive : -1;
   if (f.op == Formula::Op::And)
     for (int c : f.children)
-      if (bounded(p, c)) return true;
-  return false;
+      if (const int b = bounding_ball(p, c); b >= 0) return b;
+  return -1;
+}
+
+class Enumerator {
+ public:
+  Enumerator(const Problem& p, const SolverOptions& o, int bounding)
+      : pr_(p), opt_(o), din_(make_inputs<DI>(p)), qin_(make_inputs<Rational>(p)) {
+    const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
+    bound_ = {b.v, b.s};
+  }
+
+  void consider(const std::vector<int>& K, const std::vector<int>& M) {
+    ++stats.combinations;
+    // Parallel halfspace surfaces (a slab's two sides) never meet in one point: exact on
+    // the doubles, and cheaper than letting the intervals fail on it.
+    for (std::size_t a = 0; a < M.size(); ++a)
+      for (std::size_t b = 0; b < a; ++b)
+        if (parallel_planes(M[a], M[b])) {
+          ++stats.degenerate;
+          ++stats.decided_in_double;
+          return;
+        }
+    if (!opt_.exact_only && try_intervals(K, M)) {
+      ++stats.decided_in_double;
+      return;
+    }
+    ++stats.escalated;
+    exact_combination(K, M);
+  }
+
+  SolverResult finish() {
+    SolverResult r;
+    r.stats = stats;
+    if (!best_.found) return r;
+    r.status = SolverResult::Status::Optimal;
+    const Exact& e = best_exact();
+    const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
+    for (std::size_t k = 0; k < 3; ++k) {
+      const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
+      r.point[k] = 0.5 * v.lo_double() + 0.5 * v.hi_double();
+    }
+    const auto [tu, tv] = best_t2_exact();
+    const MpfrInterval t = sqrt(MpfrInterval(tu, 256) + MpfrInterval(tv, 256) * sd);
+    r.value_lo = t.lo_double();
+    r.value_hi = t.hi_double();
+    r.active_sites = best_.K;
+    r.active_primitives = best_.M;
+    r.tie = best_.tie;
+    return r;
+  }
+
+  SolverStats stats;
+
+ private:
+  bool parallel_planes(int a, int b) const {
+    const Primitive& p = pr_.primitives()[static_cast<std::size_t>(a)];
+    const Primitive& q = pr_.primitives()[static_cast<std::size_t>(b)];
+    if (p.kind != Primitive::Kind::Halfspace || q.kind != Primitive::Kind::Halfspace) return false;
+    const bool same = p.v == q.v;
+    const bool opposite = p.v[0] == -q.v[0] && p.v[1] == -q.v[1] && p.v[2] == -q.v[2];
+    return same || opposite;
+  }
+
+  struct Best {
+    bool found = false;
+    std::vector<int> K, M;
+    int branch = 0;
+    DI t2;
+    std::optional<Exact> exact;
+    bool tie = false;
+  };
+
+  // All decisions in double intervals; false when any is unknown.
+  bool try_intervals(const std::vector<int>& K, const std::vector<int>& M) {
+    const Solved<DI> s = solve_linear(din_, K, M, bound_);
+    if (s.kind == Solved<DI>::Unknown) return false;
+    if (s.kind == Solved<DI>::Degenerate) {
+      ++stats.degenerate;
+      return true;
+    }
+    const auto cands = interval_candidates(s, din_);
+    if (!cands) return false;
+    // Decide everything first, then commit, so an escalation never double counts.
+    struct Decided {
+      int branch;
+      DI t2;
+    };
+    std::vector<Decided> keep;
+    for (std::size_t b = 0; b < cands->size(); ++b) {
+      const V3<DI>& x = (*cands)[b];
+      std::vector<int> signs(din_.C.size());
+      for (std::size_t j = 0; j < din_.C.size(); ++j) {
+        if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
+        const DI g = din_.ball[j] ? dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
+                                  : dot(din_.C[j], x) - din_.Cterm[j];
+        const Sgn sg = sgn(g);
+        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
+        signs[j] = as_int(sg);
+      }
+      const bool feasible = pr_.contains(signs);
+      const V3<DI>& p0 = din_.P[static_cast<std::size_t>(K[0])];
+      const DI t2 = dot(sub(x, p0), sub(x, p0));
+      bool minimal = true;
+      for (std::size_t i = 0; i < din_.P.size() && feasible && minimal; ++i) {
+        if (std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end()) continue;
+        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - t2);
+        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
+        minimal = sg == Sgn::Pos;
+      }
+      if (feasible && minimal) keep.push_back({static_cast<int>(b), t2});
+    }
+    auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
+    for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
+      if (best_.found && overlap(keep[i].t2, best_.t2)) return false;
+      for (std::size_t j = 0; j < i; ++j)
+        if (overlap(keep[i].t2, keep[j].t2)) return false;
+    }
+    stats.candidates += cands->size();
+    for (const Decided& d : keep) {
+      ++stats.feasible;
+      if (!best_.found || d.t2.lo() > best_.t2.hi()) set_best(K, M, d.branch, d.t2, std::nullopt);
+    }
+    return true;
+  }
+
+  void exact_combination(const std::vector<int>& K, const std::vector<int>& M) {
+    const Solved<Rational> s = solve_linear(qin_, K, M, bound_);
+    if (s.kind != Solved<Rational>::Point && s.kind != Solved<Rational>::Line) {
+      ++stats.degenerate;
+      return;
+    }
+    const std::vector<Exact> cands = exact_candidates(s, qin_);
+    for (std::size_t b = 0; b < cands.size(); ++b) {
+      ++stats.candidates;
+      const Exact& x = cands[b];
+      std::vector<int> signs(qin_.C.size());
+      for (std::size_t j = 0; j < qin_.C.size(); ++j) {
+        Rational alpha = 0, gamma;
+        V3<Rational> beta;
+        if (qin_.ball[j]) {
+          alpha = 1;
+          beta = {-2 * qin_.C[j][0], -2 * qin_.C[j][1], -2 * qin_.C[j][2]};
+          gamma = qin_.Cterm[j];
+        } else {
+          beta = qin_.C[j];
+          gamma = -qin_.Cterm[j];
+        }
+        const auto [u, v] = quadratic_at(x, alpha, beta, gamma);
+        signs[j] = sign_with_root(u, v, x.D);
+      }
+      if (!pr_.contains(signs)) continue;
+      const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(K[0])];
+      bool minimal = true;
+      for (std::size_t i = 0; i < qin_.P.size() && minimal; ++i) {
+        const V3<Rational> beta = {2 * (p0[0] - qin_.P[i][0]), 2 * (p0[1] - qin_.P[i][1]), 2 * (p0[2] - qin_.P[i][2])};
+        const auto [u, v] = quadratic_at(x, 0, beta, qin_.P2[i] - qin_.P2[static_cast<std::size_t>(K[0])]);
+        minimal = sign_with_root(u, v, x.D) >= 0;
+      }
+      if (!minimal) continue;
+      ++stats.feasible;
+      const auto [tu, tv] = quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[static_cast<std::size_t>(K[0])]);
+      const MpfrInterval t2m = MpfrInterval(tu, 128) + MpfrInterval(tv, 128) * sqrt(MpfrInterval(x.D, 128));
+      const DI t2(t2m.lo_double(), t2m.hi_double());
+      if (!best_.found) {
+        set_best(K, M, static_cast<int>(b), t2, x);
+        continue;
+      }
+      int cmp;
+      if (t2.lo() > best_.t2.hi()) cmp = 1;
+      else if (t2.hi() < best_.t2.lo()) cmp = -1;
+      else {
+        ++stats.exact_comparisons;
+        const auto [bu, bv] = best_t2_exact();
+        cmp = sign_two_roots(tu - bu, tv, x.D, -bv, best_exact().D);
+      }
+      if (cmp > 0) {
+        set_best(K, M, static_cast<int>(b), t2, x);
+      } else if (cmp == 0) {
+        const Exact& y = best_exact();
+        bool same = true;
+        for (std::size_t k = 0; k < 3 && same; ++k) same = sign_two_roots(x.X[k] - y.X[k], x.Y[k], x.D, -y.Y[k], y.D) == 0;
+        if (!same) best_.tie = true;  // the first combination keeps the optimum
+      }
+    }
+  }
+
+  void set_best(const std::vector<int>& K, const std::vector<int>& M, int branch, DI t2, std::optional<Exact> e) {
+    best_.found = true;
+    best_.K = K;
+    best_.M = M;
+    best_.branch = branch;
+    best_.t2 = t2;
+    best_.exact = std::move(e);
+    best_.tie = false;
+  }
+
+  const Exact& best_exact() {
+    if (!best_.exact) best_.exact = exact_candidates(solve_linear(qin_, best_.K, best_.M, bound_), qin_)[static_cast<std::size_t>(best_.branch)];
+    return *best_.exact;
+  }
+  std::pair<Rational, Rational> best_t2_exact() {
+    const Exact& e = best_exact();
+    const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(best_.K[0])];
+    return quadratic_at(e, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[static_cast<std::size_t>(best_.K[0])]);
+  }
+
+  const Problem& pr_;
+  SolverOptions opt_;
+  Inputs<DI> din_;
+  Inputs<Rational> qin_;
+  Bound bound_;
+  Best best_;
+};
+
+// Surfaces of primitives that cannot meet the bounding ball (centre c0, radius r0).
+std::vector<int> surfaces_meeting(const Problem& p, int bound, SolverStats& stats) {
+  const Primitive& b = p.primitives()[static_cast<std::size_t>(bound)];
+  const V3<DI> c0{DI(b.v[0]), DI(b.v[1]), DI(b.v[2])};
+  const DI r0(b.s);
+  std::vector<int> keep;
+  for (std::size_t j = 0; j < p.primitives().size(); ++j) {
+    const Primitive& q = p.primitives()[j];
+    const V3<DI> c{DI(q.v[0]), DI(q.v[1]), DI(q.v[2])};
+    bool misses;
+    if (q.kind == Primitive::Kind::Ball) {
+      // The sphere |x - c| = r misses the ball iff |c - c0| > r + r0 or r > |c - c0| + r0.
+      const DI d2 = dot(sub(c, c0), sub(c, c0));
+      const DI far = d2 - sqr(DI(q.s) + r0);
+      const DI rr = DI(q.s) - r0;
+      const bool contains_ball = rr.lo() > 0 && (sqr(rr) - d2).lo() > 0;
+      misses = far.lo() > 0 || contains_ball;
+    } else {
+      // The plane n.x = d misses the ball iff |n.c0 - d| > r0 |n|.
+      const DI off = dot(c, c0) - DI(q.s);
+      misses = (sqr(off) - sqr(r0) * dot(c, c)).lo() > 0;
+    }
+    if (misses) ++stats.pruned_surfaces;
+    else keep.push_back(static_cast<int>(j));
+  }
+  return keep;
+}
+
+template <class SiteSets>
+SolverResult run(const Problem& problem, const SolverOptions& options, const std::vector<int>& surfaces, SiteSets&& site_sets) {
+  const auto start = std::chrono::steady_clock::now();
+  Enumerator e(problem, options, bounding_ball(problem, problem.root()));
+  std::vector<int> M;
+  std::function<void(const std::vector<int>&, std::size_t, std::size_t)> choose =
+      [&](const std::vector<int>& K, std::size_t from, std::size_t left) {
+        e.consider(K, M);
+        if (left == 0) return;
+        for (std::size_t j = from; j < surfaces.size(); ++j) {
+          M.push_back(surfaces[j]);
+          choose(K, j + 1, left - 1);
+          M.pop_back();
+        }
+      };
+  site_sets([&](const std::vector<int>& K) { choose(K, 0, 4 - K.size()); });
+  SolverResult r = e.finish();
+  r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+SolverResult trivial(const Problem& problem) {
+  SolverResult r;
+  r.status = problem.sites().empty() ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;
+  return r;
 }
 
 }  // namespace
 
-SolverResult solve_brute_force(const Problem& problem) {
-  const auto start = std::chrono::steady_clock::now();
-  SolverResult result;
-  if (!bounded(problem, problem.root()) || problem.sites().empty()) {
-    result.status = problem.sites().empty() ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;
-    return result;
+SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options) {
+  if (problem.sites().empty() || bounding_ball(problem, problem.root()) < 0) return trivial(problem);
+  std::vector<int> all(problem.primitives().size());
+  for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
+  const std::size_t n = problem.sites().size();
+  return run(problem, options, all, [&](auto&& visit) {
+    std::vector<int> K;
+    std::function<void(std::size_t)> rec = [&](std::size_t from) {
+      if (!K.empty()) visit(K);
+      if (K.size() == 4) return;
+      for (std::size_t i = from; i < n; ++i) {
+        K.push_back(static_cast<int>(i));
+        rec(i + 1);
+        K.pop_back();
+      }
+    };
+    rec(0);
+  });
+}
+
+SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) {
+  const int bound = bounding_ball(problem, problem.root());
+  if (problem.sites().empty() || bound < 0) return trivial(problem);
+  if (problem.delaunay_simplices().empty()) return solve_brute_force(problem, options);
+  SolverStats pruning;
+  const std::vector<int> surfaces = surfaces_meeting(problem, bound, pruning);
+  // Single sites, then every face of every simplex once.
+  std::vector<std::vector<int>> sets;
+  for (std::size_t i = 0; i < problem.sites().size(); ++i) sets.push_back({static_cast<int>(i)});
+  for (std::vector<int> s : problem.delaunay_simplices()) {
+    std::sort(s.begin(), s.end());
+    for (std::uint32_t mask = 1; mask < (1u << s.size()); ++mask) {
+      if (std::popcount(mask) < 2) continue;
+      std::vector<int> face;
+      for (std::size_t k = 0; k < s.size(); ++k)
+        if (mask & (1u << k)) face.push_back(s[k]);
+      sets.push_back(face);
+    }
   }
-  const std::size_t n = problem.sites().size(), np = problem.primitives().size();
-  std::vector<Q3> P(n), C(np);
-  std::vector<Rational> S(np);  // ball: r²; halfspace: d
-  for (std::size_t i = 0; i < n; ++i) P[i] = q3(problem.sites()[i]);
-  for (std::size_t j = 0; j < np; ++j) {
-    const Primitive& pr = problem.primitives()[j];
-    C[j] = q3(pr.v);
-    const Rational s = to_rational(pr.s);
-    S[j] = pr.kind == Primitive::Kind::Ball ? s * s : s;
-  }
-  auto is_ball = [&](int j) { return problem.primitives()[static_cast<std::size_t>(j)].kind == Primitive::Kind::Ball; };
-  // g_j(x) = alpha |x|² + beta.x + gamma: ball |x - c|² - r², halfspace n.x - d.
-  auto coefficients = [&](int j, Rational& alpha, Q3& beta, Rational& gamma) {
-    const auto J = static_cast<std::size_t>(j);
-    if (is_ball(j)) {
-      alpha = 1;
-      beta = {-2 * C[J][0], -2 * C[J][1], -2 * C[J][2]};
-      gamma = dot(C[J], C[J]) - S[J];
-    } else {
-      alpha = 0;
-      beta = C[J];
-      gamma = -S[J];
-    }
-  };
-
-  Best best;
-  std::vector<int> K, M;
-  auto evaluate = [&](const Candidate& cand) {
-    ++result.stats.candidates;
-    // Feasibility, exactly, in the closure of the formula.
-    std::vector<int> signs(np);
-    for (std::size_t j = 0; j < np; ++j) {
-      Rational alpha, gamma;
-      Q3 beta;
-      coefficients(static_cast<int>(j), alpha, beta, gamma);
-      const auto [u, v] = quadratic_at(cand, alpha, beta, gamma);
-      signs[j] = sign_with_root(u, v, cand.D);
-    }
-    if (!problem.contains(signs)) return;
-    // The active distance is the minimum: |x - p_j|² - |x - p_K0|² >= 0 (linear in x).
-    const Q3& p0 = P[static_cast<std::size_t>(K[0])];
-    for (std::size_t j = 0; j < n; ++j) {
-      const Q3 beta = {2 * (p0[0] - P[j][0]), 2 * (p0[1] - P[j][1]), 2 * (p0[2] - P[j][2])};
-      const auto [u, v] = quadratic_at(cand, 0, beta, dot(P[j], P[j]) - dot(p0, p0));
-      if (sign_with_root(u, v, cand.D) < 0) return;
-    }
-    ++result.stats.feasible;
-    const Q3 beta = {-2 * p0[0], -2 * p0[1], -2 * p0[2]};
-    const auto [tu, tv] = quadratic_at(cand, 1, beta, dot(p0, p0));
-    int cmp = 1;
-    if (best.found) {
-      cmp = sign_two_roots(tu - best.t2u, tv, cand.D, -best.t2v, best.point.D);
-      ++result.stats.exact_comparisons;
-    }
-    if (cmp == 0) {
-      // Same value: a tie unless it is the same point.
-      bool same = true;
-      for (int k = 0; k < 3 && same; ++k) {
-        const int s = sign_two_roots(cand.X[static_cast<std::size_t>(k)] - best.point.X[static_cast<std::size_t>(k)],
-                                     cand.Y[static_cast<std::size_t>(k)], cand.D,
-                                     -best.point.Y[static_cast<std::size_t>(k)], best.point.D);
-        same = s == 0;
-      }
-      if (!same) best.tie = true;
-      return;  // deterministic: the first combination found keeps the optimum
-    }
-    if (cmp > 0) {
-      best.found = true;
-      best.point = cand;
-      best.t2u = tu;
-      best.t2v = tv;
-      best.sites = K;
-      best.prims = M;
-      best.tie = false;
-    }
-  };
-
-  auto try_combination = [&]() {
-    ++result.stats.combinations;
-    std::vector<Q3> rows;
-    std::vector<Rational> rhs;
-    const Q3& p0 = P[static_cast<std::size_t>(K[0])];
-    for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
-      const Q3& pi = P[static_cast<std::size_t>(K[i])];
-      rows.push_back({2 * (pi[0] - p0[0]), 2 * (pi[1] - p0[1]), 2 * (pi[2] - p0[2])});
-      rhs.push_back(dot(pi, pi) - dot(p0, p0));
-    }
-    int quadric = -1;
-    for (int j : M) {
-      const auto J = static_cast<std::size_t>(j);
-      if (!is_ball(j)) {
-        rows.push_back(C[J]);
-        rhs.push_back(S[J]);
-      } else if (quadric < 0) {
-        quadric = j;
-      } else {  // radical plane of two spheres
-        const auto Q = static_cast<std::size_t>(quadric);
-        rows.push_back({2 * (C[J][0] - C[Q][0]), 2 * (C[J][1] - C[Q][1]), 2 * (C[J][2] - C[Q][2])});
-        rhs.push_back((dot(C[J], C[J]) - S[J]) - (dot(C[Q], C[Q]) - S[Q]));
-      }
-    }
-    if (K.size() + M.size() < 4) {
-      // Stationarity: x in p0 + span(p_i - p0, ball centres - p0, halfspace normals).
-      std::vector<Q3> span;
-      for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(P[static_cast<std::size_t>(K[i])], p0));
-      for (int j : M) span.push_back(is_ball(j) ? sub(C[static_cast<std::size_t>(j)], p0) : C[static_cast<std::size_t>(j)]);
-      const auto complement = orthogonal_complement(span, K.size() + M.size() - 1);
-      if (!complement) {
-        ++result.stats.degenerate;
-        return;
-      }
-      for (const Q3& w : *complement) {
-        rows.push_back(w);
-        rhs.push_back(dot(w, p0));
-      }
-    }
-    const LinearSolution lin = solve_rows(rows, rhs);
-    if (lin.dimension < 0 || (lin.dimension == 0) != (quadric < 0)) {
-      ++result.stats.degenerate;
-      return;
-    }
-    if (lin.dimension == 0) {
-      evaluate({lin.x0, {0, 0, 0}, 0});
-      return;
-    }
-    // The line x0 + s d meets the sphere: A s² + B s + Cc = 0.
-    const auto Q = static_cast<std::size_t>(quadric);
-    const Q3 w = sub(lin.x0, C[Q]);
-    const Rational A = dot(lin.d, lin.d), B = 2 * dot(lin.d, w), Cc = dot(w, w) - S[Q];
-    const Rational D = B * B - 4 * A * Cc;
-    if (D < 0) return;
-    Candidate base;
-    for (std::size_t k = 0; k < 3; ++k) {
-      base.X[k] = lin.x0[k] - lin.d[k] * B / (2 * A);
-      base.Y[k] = lin.d[k] / (2 * A);
-    }
-    base.D = D;
-    if (D == 0) {
-      base.Y = {0, 0, 0};
-      evaluate(base);
-      return;
-    }
-    evaluate(base);
-    for (auto& y : base.Y) y = -y;
-    evaluate(base);
-  };
-
-  // Every k-subset of sites with every m-subset of primitives, k >= 1, k + m <= 4.
-  std::function<void(std::size_t, std::size_t)> choose_prims = [&](std::size_t from, std::size_t left) {
-    try_combination();
-    if (left == 0) return;
-    for (std::size_t j = from; j < np; ++j) {
-      M.push_back(static_cast<int>(j));
-      choose_prims(j + 1, left - 1);
-      M.pop_back();
-    }
-  };
-  std::function<void(std::size_t)> choose_sites = [&](std::size_t from) {
-    if (!K.empty()) choose_prims(0, 4 - K.size());
-    if (K.size() == 4) return;
-    for (std::size_t i = from; i < n; ++i) {
-      K.push_back(static_cast<int>(i));
-      choose_sites(i + 1);
-      K.pop_back();
-    }
-  };
-  choose_sites(0);
-
-  if (best.found) {
-    result.status = SolverResult::Status::Optimal;
-    for (std::size_t k = 0; k < 3; ++k) result.point[k] = to_double_root(best.point.X[k], best.point.Y[k], best.point.D);
-    const MpfrInterval t2 = MpfrInterval(best.t2u, 256) + MpfrInterval(best.t2v, 256) * sqrt(MpfrInterval(best.point.D, 256));
-    const MpfrInterval t = sqrt(t2);
-    result.value_lo = t.lo_double();
-    result.value_hi = t.hi_double();
-    result.active_sites = best.sites;
-    result.active_primitives = best.prims;
-    result.tie = best.tie;
-  }
-  result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
+  std::sort(sets.begin(), sets.end());
+  sets.erase(std::unique(sets.begin(), sets.end()), sets.end());
+  SolverResult r = run(problem, options, surfaces, [&](auto&& visit) {
+    for (const auto& K : sets) visit(K);
+  });
+  r.stats.pruned_surfaces = pruning.pruned_surfaces;
+  return r;
 }
 
 }  // namespace snowglobe::solver

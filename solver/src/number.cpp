@@ -45,6 +45,10 @@ DoubleInterval operator*(DoubleInterval a, DoubleInterval b) {
   const double p[4] = {a.lo_ * b.lo_, a.lo_ * b.hi_, a.hi_ * b.lo_, a.hi_ * b.hi_};
   return {down(*std::min_element(p, p + 4)), up(*std::max_element(p, p + 4))};
 }
+DoubleInterval operator/(DoubleInterval a, DoubleInterval b) {
+  const double p[4] = {a.lo_ / b.lo_, a.lo_ / b.hi_, a.hi_ / b.lo_, a.hi_ / b.hi_};
+  return {down(*std::min_element(p, p + 4)), up(*std::max_element(p, p + 4))};
+}
 DoubleInterval sqr(DoubleInterval a) {
   const double l = std::fabs(a.lo_), h = std::fabs(a.hi_);
   const double mx = std::max(l, h), mn = a.contains(0.0) ? 0.0 : std::min(l, h);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
 
 #include "support/random.hpp"
@@ -117,6 +118,75 @@ TEST(KktEnumerator, TangentBallsOptimumOnTheBoundary) {
   ASSERT_EQ(r.status, Status::Optimal);
   EXPECT_DOUBLE_EQ(r.point[0], -1.0);
   EXPECT_NEAR(r.value_lo, 1.5, 1e-15);
+}
+
+// A random snow-globe-like instance: sites, two balls (snow globe and picking
+// region), and 0-2 forbidden regions (lens xor cut by a slab).
+ss::Problem random_instance(st::Rng& rng, long k, int sites, ss::Vec3& c, double& R, int max_forbidden = 2) {
+  ss::Problem p;
+  for (int i = 0; i < sites; ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+  c = {rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)};
+  R = rng.uniform(0.4, 1.0);
+  const int globe = p.add_ball(c, R);
+  const int pick = p.add_ball({c[0] + rng.uniform(-0.2, 0.2), c[1], c[2]}, R * rng.uniform(0.7, 1.2));
+  std::vector<int> all{p.inside(globe), p.inside(pick)};
+  for (int f = 0; f < static_cast<int>(k % (max_forbidden + 1)); ++f) {
+    const ss::Vec3 n0{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const double h = rng.uniform(0.05, 0.3), len = std::hypot(n0[0], n0[1], n0[2]);
+    const ss::Vec3 q{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+    const ss::Vec3 u{n0[0] / len, n0[1] / len, n0[2] / len};
+    const double rr = rng.uniform(0.3, 0.8);
+    all.push_back(p.negation(p.forbidden_region({q[0] + h * u[0], q[1] + h * u[1], q[2] + h * u[2]}, rr,
+                                                {q[0] - h * u[0], q[1] - h * u[1], q[2] - h * u[2]}, rr, u,
+                                                u[0] * q[0] + u[1] * q[1] + u[2] * q[2], rng.uniform(0.05, 0.2))));
+  }
+  p.set_feasible_region(p.all_of(all));
+  return p;
+}
+
+void expect_same(const ss::SolverResult& a, const ss::SolverResult& b, long k, const char* what) {
+  ASSERT_EQ(a.status, b.status) << what << ", instance " << k;
+  if (a.status != Status::Optimal) return;
+  ASSERT_TRUE(a.value_lo <= b.value_hi && b.value_lo <= a.value_hi) << what << ", instance " << k << ": enclosures "
+                                                                    << a.value_lo << " " << b.value_lo;
+  ASSERT_EQ(a.tie, b.tie) << what << ", instance " << k;
+  if (!a.tie) {
+    for (std::size_t i = 0; i < 3; ++i) ASSERT_NEAR(a.point[i], b.point[i], 1e-12) << what << ", instance " << k;
+  }
+}
+
+TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
+  st::Rng rng(st::test_seed(4202));
+  const long instances = st::scaled(10000);
+  std::uint64_t combos = 0, in_double = 0, combos_pruned = 0, escalated = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Vec3 c;
+    double R;
+    ss::Problem p = random_instance(rng, k, 5 + static_cast<int>(k % 3), c, R, 1);
+    // Delaunay hints from the kernel, as refine/ will pass them.
+    std::vector<double> xyz;
+    for (const auto& s : p.sites()) xyz.insert(xyz.end(), s.begin(), s.end());
+    snowglobe::core::Delaunay dt;
+    dt.insert_range(xyz);
+    dt.for_each_finite_tet([&](snowglobe::core::TetId t) {
+      const auto* v = dt.vertices(t);
+      p.add_delaunay_simplex({static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2]), static_cast<int>(v[3])});
+    });
+    const ss::SolverResult brute = ss::solve_brute_force(p);
+    const ss::SolverResult pruned = ss::solve_pruned(p);
+    expect_same(pruned, brute, k, "pruned vs brute force");
+    if (k % 20 == 0) expect_same(ss::solve_brute_force(p, {.exact_only = true}), brute, k, "exact vs filtered");
+    combos += brute.stats.combinations;
+    in_double += brute.stats.decided_in_double;
+    combos_pruned += pruned.stats.combinations;
+    escalated += brute.stats.escalated;
+  }
+  std::printf("[ kkt      ] %ld instances: %.3f%% of %llu combinations decided in double (%llu escalated); pruned tries "
+              "%.1f%% of them\n",
+              instances, 100.0 * static_cast<double>(in_double) / static_cast<double>(combos),
+              static_cast<unsigned long long>(combos), static_cast<unsigned long long>(escalated),
+              100.0 * static_cast<double>(combos_pruned) / static_cast<double>(combos));
+  EXPECT_LT(escalated * 100, combos) << "fewer than 1% of combinations may need exact arithmetic";
 }
 
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {

@@ -9,7 +9,10 @@
 // then checked exactly — feasible (the formula, in the closure), its active distance the
 // minimum over all sites — and candidates are compared exactly in Q(sqrt D1, sqrt D2).
 //
-// BruteForceEnumerator tries every combination, as the paper states: the reference.
+// Each combination is first solved in double interval arithmetic from the double inputs;
+// a decision the intervals cannot make (an interval containing 0) sends the whole
+// combination to exact rational arithmetic. The brute-force enumerator tries every
+// combination, as the paper states: the reference.
 // Candidates with a non-isolated solution set (degenerate combinations) are skipped;
 // their optimum, if it is one, is reached through a larger active set.
 
@@ -23,11 +26,18 @@ namespace snowglobe::solver {
 
 struct SolverStats {
   std::uint64_t combinations = 0;  // active sets tried
-  std::uint64_t degenerate = 0;    // skipped: no isolated solution
+  std::uint64_t degenerate = 0;    // skipped: no isolated solution inside the bounding ball
   std::uint64_t candidates = 0;    // points found
   std::uint64_t feasible = 0;      // feasible and with a minimal active distance
-  std::uint64_t exact_comparisons = 0;  // candidate comparisons that needed two radicals
+  std::uint64_t decided_in_double = 0;  // combinations whose every decision the double intervals made
+  std::uint64_t escalated = 0;          // combinations that needed exact arithmetic
+  std::uint64_t exact_comparisons = 0;  // objective comparisons decided in Q(sqrt D1, sqrt D2)
+  std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
   double seconds = 0;
+};
+
+struct SolverOptions {
+  bool exact_only = false;  // skip the double-interval filter (tests compare both)
 };
 
 struct SolverResult {
@@ -43,6 +53,11 @@ struct SolverResult {
 
 // Tries every combination of <= 4 active functions and surfaces. Exact; O(C(n + m, 4))
 // candidates for n sites and m primitives.
-SolverResult solve_brute_force(const Problem& problem);
+SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options = {});
+
+// The production path, same answer: active site sets restricted to single sites and the
+// problem's Delaunay simplices (all 2-, 3-, 4-subsets when it has none), surfaces to those
+// meeting the bounding ball of the region.
+SolverResult solve_pruned(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver

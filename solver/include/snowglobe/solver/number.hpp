@@ -41,6 +41,8 @@ class DoubleInterval {
   friend DoubleInterval operator+(DoubleInterval a, DoubleInterval b);
   friend DoubleInterval operator-(DoubleInterval a, DoubleInterval b);
   friend DoubleInterval operator*(DoubleInterval a, DoubleInterval b);
+  // Precondition: b does not contain 0 (b.certain_sign() != 0).
+  friend DoubleInterval operator/(DoubleInterval a, DoubleInterval b);
   friend DoubleInterval operator-(DoubleInterval a) { return {-a.hi_, -a.lo_}; }
   friend DoubleInterval sqr(DoubleInterval a);
   // Square root of the nonnegative part; precondition hi >= 0.

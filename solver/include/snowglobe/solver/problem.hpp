@@ -52,6 +52,12 @@ class Problem {
                        double half_width);
   void set_feasible_region(int root) { root_ = root; }
 
+  // Delaunay simplices among the sites (edges, triangles, tets as site indices), which
+  // the caller usually has (its mesh). The pruned enumerator uses them: a set of sites
+  // can be the active distances only where its Voronoi face exists.
+  void add_delaunay_simplex(std::vector<int> sites) { simplices_.push_back(std::move(sites)); }
+  const std::vector<std::vector<int>>& delaunay_simplices() const noexcept { return simplices_; }
+
   const std::vector<Vec3>& sites() const noexcept { return sites_; }
   const std::vector<Primitive>& primitives() const noexcept { return primitives_; }
   const std::vector<Formula>& nodes() const noexcept { return nodes_; }
@@ -67,6 +73,7 @@ class Problem {
   std::vector<Vec3> sites_;
   std::vector<Primitive> primitives_;
   std::vector<Formula> nodes_;
+  std::vector<std::vector<int>> simplices_;
   int root_ = -1;
 };
 
