@@ -11,6 +11,8 @@
 #include <snowglobe/core/point_io.hpp>
 #include <snowglobe/core/validity.hpp>
 #include <snowglobe/predicates/range.hpp>
+#include <snowglobe/solver/kkt_enumerator.hpp>
+#include <snowglobe/solver/problem_io.hpp>
 
 namespace {
 
@@ -81,6 +83,52 @@ int run_delaunay(const std::vector<std::string>& args) {
   return 0;
 }
 
+int run_solve(const std::vector<std::string>& args) {
+  namespace sv = snowglobe::solver;
+  std::string input;
+  bool brute = false;
+  sv::SolverOptions options;
+  for (const std::string& a : args) {
+    if (a == "--brute-force") brute = true;
+    else if (a == "--exact") options.exact_only = true;
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "'");
+    else if (input.empty()) input = a;
+    else throw UsageError("unexpected argument '" + a + "'");
+  }
+  if (input.empty()) throw UsageError("solve needs a problem file");
+  const sv::Problem problem = sv::read_problem(input);
+  const sv::SolverResult r = brute ? sv::solve_brute_force(problem, options) : sv::solve_pruned(problem, options);
+  std::printf("problem     %s: %zu sites, %zu primitives\n", input.c_str(), problem.sites().size(),
+              problem.primitives().size());
+  const auto& st = r.stats;
+  auto report_stats = [&] {
+    std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
+                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces culled, %.6f s\n",
+                static_cast<unsigned long long>(st.combinations), static_cast<unsigned long long>(st.decided_in_double),
+                static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.degenerate),
+                static_cast<unsigned long long>(st.candidates), static_cast<unsigned long long>(st.feasible),
+                static_cast<unsigned long long>(st.exact_comparisons), static_cast<unsigned long long>(st.pruned_surfaces),
+                st.seconds);
+  };
+  if (r.status != sv::SolverResult::Status::Optimal) {
+    std::printf("status      %s\n", r.status == sv::SolverResult::Status::Infeasible
+                                         ? "empty: no point satisfies the region"
+                                         : "unbounded: the region is not confined to a ball");
+    report_stats();
+    return 4;
+  }
+  std::printf("status      optimal%s\n", r.tie ? " (tie: another point reaches the same value)" : "");
+  std::printf("point       %.17g %.17g %.17g\n", r.point[0], r.point[1], r.point[2]);
+  std::printf("value       [%.17g, %.17g]\n", r.value_lo, r.value_hi);
+  std::printf("active      sites");
+  for (int i : r.active_sites) std::printf(" %d", i);
+  std::printf("; primitives");
+  for (int j : r.active_primitives) std::printf(" %d", j);
+  std::printf("\n");
+  report_stats();
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,6 +141,7 @@ int main(int argc, char** argv) {
     const std::string command = args[0];
     args.erase(args.begin());
     if (command == "delaunay") return run_delaunay(args);
+    if (command == "solve") return run_solve(args);
     throw UsageError("unknown command '" + command + "'");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "snowglobe: %s\n\n%s", e.what(), kUsage);

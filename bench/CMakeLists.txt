@@ -22,3 +22,5 @@ if(SNOWGLOBE_WITH_CGAL)
     target_compile_definitions(bench_delaunay PRIVATE SNOWGLOBE_HAVE_CGAL)
   endif()
 endif()
+
+snowglobe_add_benchmark(bench_solver solver/bench_solver.cpp)

@@ -11,5 +11,19 @@ endfunction()
 
 snowglobe_add_test(test_predicates predicates/test_predicates.cpp predicates/test_perturbation.cpp)
 snowglobe_add_test(test_core core/test_delaunay.cpp core/test_point_io.cpp)
-snowglobe_add_test(test_solver solver/test_number.cpp solver/test_root_isolation.cpp solver/test_kkt_enumerator.cpp)
+snowglobe_add_test(test_solver solver/test_number.cpp solver/test_root_isolation.cpp solver/test_kkt_enumerator.cpp
+  solver/test_problem_io.cpp)
 snowglobe_add_test(test_refine refine/test_quality.cpp)
+
+# The command line, end to end: the main jobs on the bundled examples, and bad input
+# giving a message that names the line and a non-zero exit.
+if(TARGET snowglobe_cli)
+add_test(NAME cli.delaunay COMMAND snowglobe_cli delaunay ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --check)
+set_tests_properties(cli.delaunay PROPERTIES PASS_REGULAR_EXPRESSION "check       valid" LABELS cli)
+add_test(NAME cli.solve COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/snow_globe.txt)
+set_tests_properties(cli.solve PROPERTIES PASS_REGULAR_EXPRESSION "status      optimal" LABELS cli)
+add_test(NAME cli.solve_bad_input COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/bad.txt)
+set_tests_properties(cli.solve_bad_input PROPERTIES WILL_FAIL TRUE LABELS cli)
+add_test(NAME cli.delaunay_missing_file COMMAND snowglobe_cli delaunay /nonexistent.xyz)
+set_tests_properties(cli.delaunay_missing_file PROPERTIES WILL_FAIL TRUE LABELS cli)
+endif()

@@ -21,17 +21,6 @@ bool same_point(const double* a, const double* b) {
   return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
 
-// Exact: three points are collinear iff all three axis projections are.
-bool collinear(const double* a, const double* b, const double* c) {
-  constexpr int kAxes[3][2] = {{0, 1}, {1, 2}, {2, 0}};
-  for (const auto& ax : kAxes) {
-    const double pa[2] = {a[ax[0]], a[ax[1]]}, pb[2] = {b[ax[0]], b[ax[1]]},
-                 pc[2] = {c[ax[0]], c[ax[1]]};
-    if (sp::orient2d(pa, pb, pc) != Sign::Zero) return false;
-  }
-  return true;
-}
-
 constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
 }  // namespace
 
@@ -90,7 +79,7 @@ void Delaunay::try_initialize() {
   switch (init_count_) {
     case 0: init_[init_count_++] = v; break;
     case 1: if (!same_point(point(init_[0]), p)) init_[init_count_++] = v; break;
-    case 2: if (!collinear(point(init_[0]), point(init_[1]), p)) init_[init_count_++] = v; break;
+    case 2: if (!sp::collinear(point(init_[0]), point(init_[1]), p)) init_[init_count_++] = v; break;
     default:
       if (sp::orient3d(point(init_[0]), point(init_[1]), point(init_[2]), p) != Sign::Zero)
         init_[init_count_++] = v;

@@ -35,21 +35,12 @@ bool Delaunay::link_is_planar(const std::vector<VertexId>& link) const {
   // A link always holds three non-collinear vertices (a finite tet of the star has one
   // facet on the link); the link is planar when every vertex lies on their plane.
   const double* a = point(link[0]);
-  std::size_t j = 1;
-  while (j < link.size() && !(point(link[j])[0] != a[0] || point(link[j])[1] != a[1] || point(link[j])[2] != a[2])) ++j;
-  std::size_t k = j + 1;
-  auto collinear = [&](const double* p, const double* q, const double* r) {
-    constexpr int kAxes[3][2] = {{0, 1}, {1, 2}, {2, 0}};
-    for (const auto& ax : kAxes) {
-      const double pa[2] = {p[ax[0]], p[ax[1]]}, pb[2] = {q[ax[0]], q[ax[1]]}, pc[2] = {r[ax[0]], r[ax[1]]};
-      if (sp::orient2d(pa, pb, pc) != sp::Sign::Zero) return false;
-    }
-    return true;
-  };
-  while (k < link.size() && collinear(a, point(link[j]), point(link[k]))) ++k;
+  const double* b = point(link[1]);  // link vertices are distinct points
+  std::size_t k = 2;
+  while (k < link.size() && sp::collinear(a, b, point(link[k]))) ++k;
   if (k >= link.size()) return true;
   for (VertexId w : link)
-    if (sp::orient3d(a, point(link[j]), point(link[k]), point(w)) != sp::Sign::Zero) return false;
+    if (sp::orient3d(a, b, point(link[k]), point(w)) != sp::Sign::Zero) return false;
   return true;
 }
 

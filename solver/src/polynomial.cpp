@@ -137,9 +137,11 @@ UPoly square_free_part(const UPoly& p) {
   return exact_quotient(p, gcd(p, p.derivative()));
 }
 
-int sign_variations(const std::vector<Integer>& c) {
+namespace {
+template <class Number>
+int variations(const std::vector<Number>& c) {
   int v = 0, last = 0;
-  for (const Integer& x : c) {
+  for (const Number& x : c) {
     const int s = x.sign();
     if (s == 0) continue;
     if (last != 0 && s != last) ++v;
@@ -147,6 +149,9 @@ int sign_variations(const std::vector<Integer>& c) {
   }
   return v;
 }
+}  // namespace
+
+int sign_variations(const std::vector<Integer>& c) { return variations(c); }
 
 int descartes_bound(const UPoly& p, const Rational& a, const Rational& b) {
   // f(y) = p(a + (b - a) y) on (0, 1); then (x + 1)^n f(1 / (x + 1)) on (0, inf).
@@ -158,15 +163,7 @@ int descartes_bound(const UPoly& p, const Rational& a, const Rational& b) {
     scale *= w;
   }
   RPoly rev(f.rbegin(), f.rend());
-  rev = shift(std::move(rev), Rational(1));
-  int v = 0, last = 0;
-  for (const Rational& c : rev) {
-    const int s = c.sign();
-    if (s == 0) continue;
-    if (last != 0 && s != last) ++v;
-    last = s;
-  }
-  return v;
+  return variations(shift(std::move(rev), Rational(1)));
 }
 
 }  // namespace snowglobe::solver

@@ -73,4 +73,15 @@ inline Sign orient3d(const double* a, const double* b, const double* c, const do
   return detail::orient3d_adapt(a, b, c, d, permanent);
 }
 
+// Exact: whether three points in space are collinear (all three axis projections are).
+// Coincident points count as collinear.
+inline bool collinear(const double* a, const double* b, const double* c) noexcept {
+  constexpr int kAxes[3][2] = {{0, 1}, {1, 2}, {2, 0}};
+  for (const auto& ax : kAxes) {
+    const double pa[2] = {a[ax[0]], a[ax[1]]}, pb[2] = {b[ax[0]], b[ax[1]]}, pc[2] = {c[ax[0]], c[ax[1]]};
+    if (orient2d(pa, pb, pc) != Sign::Zero) return false;
+  }
+  return true;
+}
+
 }  // namespace snowglobe::predicates

@@ -54,7 +54,9 @@ class Problem {
 
   // Delaunay simplices among the sites (edges, triangles, tets as site indices), which
   // the caller usually has (its mesh). The pruned enumerator uses them: a set of sites
-  // can be the active distances only where its Voronoi face exists.
+  // can be the active distances only where its Voronoi face exists. Precondition: the
+  // simplices given cover every Delaunay tet of the sites (faces are implied);
+  // an incomplete list makes the pruned answer unreliable.
   void add_delaunay_simplex(std::vector<int> sites) { simplices_.push_back(std::move(sites)); }
   const std::vector<std::vector<int>>& delaunay_simplices() const noexcept { return simplices_; }
 

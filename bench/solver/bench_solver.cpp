@@ -1,0 +1,84 @@
+// Solves per second of the certified optimizer on snow-globe-like instances (sites
+// around the origin with their Delaunay tets as hints, snow globe and picking region,
+// forbidden regions as lenses cut by slabs), pruned and brute force, with the share of
+// combinations decided in double and the escalation rate. Targets (issue 4): pruned
+// >= 20,000 typical solves/s (30-60 sites, 5-20 forbidden regions), >= 50x brute
+// force, < 1% escalated. SNOWGLOBE_BENCH_SMOKE=1 uses tiny instances.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/solver/kkt_enumerator.hpp>
+
+namespace ss = snowglobe::solver;
+
+namespace {
+
+ss::Problem make_instance(int sites, int forbidden, unsigned seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  ss::Problem p;
+  std::vector<double> xyz;
+  while (static_cast<int>(p.sites().size()) < sites) {
+    const ss::Vec3 s{u(g), u(g), u(g)};
+    if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > 1 || s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < 0.09) continue;
+    p.add_site(s);
+    xyz.insert(xyz.end(), s.begin(), s.end());
+  }
+  snowglobe::core::Delaunay dt;
+  dt.insert_range(xyz);
+  dt.for_each_finite_tet([&](snowglobe::core::TetId t) {
+    const auto* v = dt.vertices(t);
+    p.add_delaunay_simplex({int(v[0]), int(v[1]), int(v[2]), int(v[3])});
+  });
+  const int globe = p.add_ball({0.05, 0, 0}, 0.45), pick = p.add_ball({0, 0, 0}, 0.4);
+  std::vector<int> all{p.inside(globe), p.inside(pick)};
+  for (int f = 0; f < forbidden; ++f) {
+    ss::Vec3 n{u(g), u(g), u(g)};
+    const double len = std::hypot(n[0], n[1], n[2]);
+    for (double& c : n) c /= len;
+    const ss::Vec3 q{0.4 * u(g), 0.4 * u(g), 0.4 * u(g)};
+    const double h = 0.1 + 0.1 * std::fabs(u(g)), r = 0.3 + 0.1 * std::fabs(u(g));
+    all.push_back(p.negation(p.forbidden_region({q[0] + h * n[0], q[1] + h * n[1], q[2] + h * n[2]}, r,
+                                                {q[0] - h * n[0], q[1] - h * n[1], q[2] - h * n[2]}, r, n,
+                                                n[0] * q[0] + n[1] * q[1] + n[2] * q[2], 0.03)));
+  }
+  p.set_feasible_region(p.all_of(all));
+  return p;
+}
+
+bool smoke() { return std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr; }
+
+template <ss::SolverResult (*Solve)(const ss::Problem&, const ss::SolverOptions&)>
+void run(benchmark::State& state) {
+  const int sites = smoke() ? 6 : static_cast<int>(state.range(0));
+  const int forbidden = smoke() ? 1 : static_cast<int>(state.range(1));
+  std::vector<ss::Problem> problems;
+  for (unsigned s = 0; s < 8; ++s) problems.push_back(make_instance(sites, forbidden, 1000 + s));
+  std::uint64_t combos = 0, in_double = 0, escalated = 0, solves = 0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const ss::SolverResult r = Solve(problems[i++ % problems.size()], {});
+    benchmark::DoNotOptimize(r.value_hi);
+    combos += r.stats.combinations;
+    in_double += r.stats.decided_in_double;
+    escalated += r.stats.escalated;
+    ++solves;
+  }
+  state.counters["solves_per_s"] = benchmark::Counter(static_cast<double>(solves), benchmark::Counter::kIsRate);
+  state.counters["combinations"] = static_cast<double>(combos) / static_cast<double>(solves);
+  state.counters["in_double_pct"] = 100.0 * static_cast<double>(in_double) / static_cast<double>(std::max<std::uint64_t>(1, combos));
+  state.counters["escalated_pct"] = 100.0 * static_cast<double>(escalated) / static_cast<double>(std::max<std::uint64_t>(1, combos));
+}
+
+}  // namespace
+
+// Arguments: sites, forbidden regions.
+BENCHMARK(run<ss::solve_pruned>)->Name("pruned")->Args({10, 2})->Args({30, 5})->Args({60, 20})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(run<ss::solve_brute_force>)->Name("brute_force")->Args({10, 2})->Args({30, 5})
+    ->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_MAIN();
