@@ -103,12 +103,12 @@ int run_solve(const std::vector<std::string>& args) {
   const auto& st = r.stats;
   auto report_stats = [&] {
     std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
-                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces culled, %.6f s\n",
+                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %.6f s\n",
                 static_cast<unsigned long long>(st.combinations), static_cast<unsigned long long>(st.decided_in_double),
                 static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.degenerate),
                 static_cast<unsigned long long>(st.candidates), static_cast<unsigned long long>(st.feasible),
                 static_cast<unsigned long long>(st.exact_comparisons), static_cast<unsigned long long>(st.pruned_surfaces),
-                st.seconds);
+                static_cast<unsigned long long>(st.pruned_sites), st.seconds);
   };
   if (r.status != sv::SolverResult::Status::Optimal) {
     std::printf("status      %s\n", r.status == sv::SolverResult::Status::Infeasible

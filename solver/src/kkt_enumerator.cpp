@@ -29,6 +29,24 @@ V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
+// A fixed-capacity vector: combinations have at most 4 rows, so no heap traffic.
+template <class T, std::size_t N>
+class Small {
+ public:
+  void push_back(const T& x) { data_[size_++] = x; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+  T& back() { return data_[size_ - 1]; }
+  const T* begin() const { return data_.data(); }
+  const T* end() const { return data_.data() + size_; }
+
+ private:
+  std::array<T, N> data_{};
+  std::size_t size_ = 0;
+};
+
 // What is known about a sign: exact for rationals; intervals may not know.
 enum class Sgn { Neg, Zero, Pos, Unknown };
 Sgn sgn(const Rational& x) { return x.sign() < 0 ? Sgn::Neg : (x.sign() > 0 ? Sgn::Pos : Sgn::Zero); }
@@ -135,8 +153,8 @@ bool line_misses(const V3<Rational>&, const Rational&, const V3<Rational>&, cons
 template <class T>
 Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound) {
   Solved<T> out;
-  std::vector<V3<T>> rows;
-  std::vector<T> rhs;
+  Small<V3<T>, 6> rows;
+  Small<T, 6> rhs;
   const V3<T>& p0 = in.P[static_cast<std::size_t>(K[0])];
   const T two = lift<T>(2.0);
   for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
@@ -161,13 +179,15 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
   }
   if (K.size() + M.size() < 4) {
     // Stationarity: x in p0 + span(p_i - p0, ball centres - p0, halfspace normals).
-    std::vector<V3<T>> span;
+    Small<V3<T>, 4> span;
     for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(in.P[static_cast<std::size_t>(K[i])], p0));
     for (int j : M) span.push_back(in.ball[static_cast<std::size_t>(j)] ? sub(in.C[static_cast<std::size_t>(j)], p0) : in.C[static_cast<std::size_t>(j)]);
-    std::vector<V3<T>> normals;
+    Small<V3<T>, 3> normals;
     const T zero = lift<T>(0.0), one = lift<T>(1.0);
     if (span.empty()) {
-      normals = {{one, zero, zero}, {zero, one, zero}, {zero, zero, one}};
+      normals.push_back({one, zero, zero});
+      normals.push_back({zero, one, zero});
+      normals.push_back({zero, zero, one});
     } else if (span.size() == 1) {
       const Sgn z = vector_zero(span[0]);
       if (z != Sgn::Pos) {
@@ -190,7 +210,8 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
         out.kind = Solved<T>::Unknown;
         return out;
       }
-      normals = {w1, cross(span[0], w1)};
+      normals.push_back(w1);
+      normals.push_back(cross(span[0], w1));
     } else if (span.size() == 2) {
       const V3<T> w = cross(span[0], span[1]);
       const Sgn z = vector_zero(w);
@@ -198,7 +219,7 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
         out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
         return out;
       }
-      normals = {w};
+      normals.push_back(w);
     } else {
       const Sgn z = sgn(dot(span[0], cross(span[1], span[2])));
       if (z == Sgn::Zero || z == Sgn::Unknown) {
@@ -415,26 +436,27 @@ class Enumerator {
     std::vector<Decided> keep;
     for (std::size_t b = 0; b < cands->size(); ++b) {
       const V3<DI>& x = (*cands)[b];
-      std::vector<int> signs(din_.C.size());
+      // Minimality first: most candidates are nearer some other site, a cheap rejection.
+      const V3<DI>& p0 = din_.P[static_cast<std::size_t>(K[0])];
+      const DI t2 = dot(sub(x, p0), sub(x, p0));
+      bool minimal = true;
+      for (std::size_t i = 0; i < din_.P.size() && minimal; ++i) {
+        if (std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end()) continue;
+        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - t2);
+        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
+        minimal = sg == Sgn::Pos;
+      }
+      if (!minimal) continue;
+      signs_.assign(din_.C.size(), 0);
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
         const DI g = din_.ball[j] ? dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
                                   : dot(din_.C[j], x) - din_.Cterm[j];
         const Sgn sg = sgn(g);
         if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
-        signs[j] = as_int(sg);
+        signs_[j] = as_int(sg);
       }
-      const bool feasible = pr_.contains(signs);
-      const V3<DI>& p0 = din_.P[static_cast<std::size_t>(K[0])];
-      const DI t2 = dot(sub(x, p0), sub(x, p0));
-      bool minimal = true;
-      for (std::size_t i = 0; i < din_.P.size() && feasible && minimal; ++i) {
-        if (std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end()) continue;
-        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - t2);
-        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
-        minimal = sg == Sgn::Pos;
-      }
-      if (feasible && minimal) keep.push_back({static_cast<int>(b), t2});
+      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), t2});
     }
     auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
     for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
@@ -537,6 +559,7 @@ class Enumerator {
   Inputs<Rational> qin_;
   Bound bound_;
   Best best_;
+  std::vector<int> signs_;  // scratch
 };
 
 // Surfaces of primitives that cannot meet the bounding ball (centre c0, radius r0).
@@ -565,6 +588,28 @@ std::vector<int> surfaces_meeting(const Problem& p, int bound, SolverStats& stat
     else keep.push_back(static_cast<int>(j));
   }
   return keep;
+}
+
+// Sites that are nowhere in the bounding ball the nearest: some other site q is nearer
+// on all of it, max over the ball of |x - q|² - |x - p|² = 2 (p - q).c + 2 |p - q| r +
+// |q|² - |p|² < 0. Their Voronoi cells miss the region, so they are never active.
+std::vector<bool> sites_missing(const Problem& p, int bound, SolverStats& stats) {
+  const Primitive& b = p.primitives()[static_cast<std::size_t>(bound)];
+  const V3<DI> c{DI(b.v[0]), DI(b.v[1]), DI(b.v[2])};
+  const DI r(b.s);
+  const std::size_t n = p.sites().size();
+  std::vector<V3<DI>> P(n);
+  for (std::size_t i = 0; i < n; ++i) P[i] = {DI(p.sites()[i][0]), DI(p.sites()[i][1]), DI(p.sites()[i][2])};
+  std::vector<bool> miss(n, false);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n && !miss[i]; ++j) {
+      if (j == i) continue;
+      const V3<DI> d = sub(P[i], P[j]);  // p - q
+      const DI worst = DI(2.0) * dot(d, c) + DI(2.0) * sqrt(dot(d, d)) * r + dot(P[j], P[j]) - dot(P[i], P[i]);
+      if (worst.hi() < 0) miss[i] = true;
+    }
+  for (bool m : miss) stats.pruned_sites += m;
+  return miss;
 }
 
 template <class SiteSets>
@@ -622,17 +667,24 @@ SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) 
   if (problem.delaunay_simplices().empty()) return solve_brute_force(problem, options);
   SolverStats pruning;
   const std::vector<int> surfaces = surfaces_meeting(problem, bound, pruning);
-  // Single sites, then every face of every simplex once.
+  const std::vector<bool> missing = sites_missing(problem, bound, pruning);
+  // Single sites, then every face of every simplex once, without sites whose Voronoi
+  // cells miss the region.
   std::vector<std::vector<int>> sets;
-  for (std::size_t i = 0; i < problem.sites().size(); ++i) sets.push_back({static_cast<int>(i)});
+  for (std::size_t i = 0; i < problem.sites().size(); ++i)
+    if (!missing[i]) sets.push_back({static_cast<int>(i)});
   for (std::vector<int> s : problem.delaunay_simplices()) {
     std::sort(s.begin(), s.end());
     for (std::uint32_t mask = 1; mask < (1u << s.size()); ++mask) {
       if (std::popcount(mask) < 2) continue;
       std::vector<int> face;
+      bool usable = true;
       for (std::size_t k = 0; k < s.size(); ++k)
-        if (mask & (1u << k)) face.push_back(s[k]);
-      sets.push_back(face);
+        if (mask & (1u << k)) {
+          face.push_back(s[k]);
+          usable &= !missing[static_cast<std::size_t>(s[k])];
+        }
+      if (usable) sets.push_back(face);
     }
   }
   std::sort(sets.begin(), sets.end());
@@ -641,6 +693,7 @@ SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) 
     for (const auto& K : sets) visit(K);
   });
   r.stats.pruned_surfaces = pruning.pruned_surfaces;
+  r.stats.pruned_sites = pruning.pruned_sites;
   return r;
 }
 

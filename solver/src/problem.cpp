@@ -68,12 +68,15 @@ bool Problem::eval(int node, const std::vector<int>& signs) const {
 
 bool Problem::contains(const std::vector<int>& primitive_signs) const {
   if (root_ < 0) return true;
-  std::vector<int> zeros;
-  for (std::size_t i = 0; i < primitive_signs.size(); ++i)
-    if (primitive_signs[i] == 0) zeros.push_back(static_cast<int>(i));
+  int zeros[32];
+  std::size_t nz = 0;
+  for (std::size_t i = 0; i < primitive_signs.size() && nz < 32; ++i)
+    if (primitive_signs[i] == 0) zeros[nz++] = static_cast<int>(i);
+  if (nz == 0) return eval(root_, primitive_signs);
+  // Try each side of every boundary primitive (active surfaces: at most a few).
   std::vector<int> signs = primitive_signs;
-  for (std::uint32_t choice = 0; choice < (1u << zeros.size()); ++choice) {
-    for (std::size_t k = 0; k < zeros.size(); ++k) signs[static_cast<std::size_t>(zeros[k])] = (choice >> k) & 1u ? 1 : -1;
+  for (std::uint32_t choice = 0; choice < (1u << nz); ++choice) {
+    for (std::size_t k = 0; k < nz; ++k) signs[static_cast<std::size_t>(zeros[k])] = (choice >> k) & 1u ? 1 : -1;
     if (eval(root_, signs)) return true;
   }
   return false;

@@ -33,6 +33,7 @@ struct SolverStats {
   std::uint64_t escalated = 0;          // combinations that needed exact arithmetic
   std::uint64_t exact_comparisons = 0;  // objective comparisons decided in Q(sqrt D1, sqrt D2)
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
+  std::uint64_t pruned_sites = 0;       // sites dropped: their Voronoi cells miss the bounding ball
   double seconds = 0;
 };
 
@@ -56,8 +57,9 @@ struct SolverResult {
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options = {});
 
 // The production path, same answer: active site sets restricted to single sites and the
-// problem's Delaunay simplices (all 2-, 3-, 4-subsets when it has none), surfaces to those
-// meeting the bounding ball of the region.
+// faces of the problem's Delaunay simplices (brute force when it has none), without
+// sites whose Voronoi cells miss the bounding ball of the region; surfaces restricted to
+// those meeting that ball.
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver
