@@ -25,7 +25,13 @@ constexpr const char* kUsage =
     "  delaunay POINTS [-o PREFIX] [--check]\n"
     "      Delaunay triangulation of a point set (.xyz: 'x y z' lines; or TetGen .node).\n"
     "      Prints vertex and tet counts and the time spent; -o writes PREFIX.node and\n"
-    "      PREFIX.ele (TetGen format, 1-based); --check runs the exact validity checker.\n";
+    "      PREFIX.ele (TetGen format, 1-based); --check runs the exact validity checker.\n"
+    "  solve PROBLEM [--brute-force] [--exact]\n"
+    "      Certified Steiner-point optimisation: maximise the minimum distance to the\n"
+    "      sites (or weighted planes) over the region of a problem file (format:\n"
+    "      solver/include/snowglobe/solver/problem_io.hpp). Prints the optimum, an\n"
+    "      enclosure of its value, the active set and the statistics; exit status 4\n"
+    "      when the region is empty or unbounded.\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -98,8 +104,8 @@ int run_solve(const std::vector<std::string>& args) {
   if (input.empty()) throw UsageError("solve needs a problem file");
   const sv::Problem problem = sv::read_problem(input);
   const sv::SolverResult r = brute ? sv::solve_brute_force(problem, options) : sv::solve_pruned(problem, options);
-  std::printf("problem     %s: %zu sites, %zu primitives\n", input.c_str(), problem.sites().size(),
-              problem.primitives().size());
+  std::printf("problem     %s: %zu sites, %zu weighted planes, %zu primitives\n", input.c_str(),
+              problem.sites().size(), problem.weighted_planes().size(), problem.primitives().size());
   const auto& st = r.stats;
   auto report_stats = [&] {
     std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
@@ -120,7 +126,7 @@ int run_solve(const std::vector<std::string>& args) {
   std::printf("status      optimal%s\n", r.tie ? " (tie: another point reaches the same value)" : "");
   std::printf("point       %.17g %.17g %.17g\n", r.point[0], r.point[1], r.point[2]);
   std::printf("value       [%.17g, %.17g]\n", r.value_lo, r.value_hi);
-  std::printf("active      sites");
+  std::printf("active      %s", problem.sites().empty() ? "planes" : "sites");
   for (int i : r.active_sites) std::printf(" %d", i);
   std::printf("; primitives");
   for (int j : r.active_primitives) std::printf(" %d", j);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 
 #include <snowglobe/solver/number.hpp>
 
@@ -62,6 +63,9 @@ int as_int(Sgn s) { return s == Sgn::Neg ? -1 : (s == Sgn::Pos ? 1 : 0); }
 // g(x) = alpha |x|² + beta . x + gamma (ball: |x - c|² - r², halfspace: n.x - d).
 template <class T>
 struct Inputs {
+  bool planes = false;  // the objective: weighted planes (true) or sites
+  std::vector<V3<T>> N;  // objective planes, scaled by their weights: w n, w d
+  std::vector<T> Nd;
   std::vector<V3<T>> P, C;
   std::vector<T> P2;     // |p|²
   std::vector<T> Cterm;  // ball: |c|² - r²; halfspace: d
@@ -82,6 +86,12 @@ DI lift<DI>(double x) {
 template <class T>
 Inputs<T> make_inputs(const Problem& pr) {
   Inputs<T> in;
+  in.planes = !pr.weighted_planes().empty();
+  for (const auto& wp : pr.weighted_planes()) {
+    const T w = lift<T>(wp.w);
+    in.N.push_back({w * lift<T>(wp.n[0]), w * lift<T>(wp.n[1]), w * lift<T>(wp.n[2])});
+    in.Nd.push_back(w * lift<T>(wp.d));
+  }
   for (const Vec3& p : pr.sites()) {
     in.P.push_back({lift<T>(p[0]), lift<T>(p[1]), lift<T>(p[2])});
     in.P2.push_back(dot(in.P.back(), in.P.back()));
@@ -150,18 +160,38 @@ bool line_misses(const V3<Rational>&, const Rational&, const V3<Rational>&, cons
   return false;
 }
 
+// The side of objective plane i in a combination: bit i of signs set means the active
+// value is -(w n.x - w d).
 template <class T>
-Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound) {
+T side(unsigned signs, std::size_t i, const T& x) {
+  return (signs >> i) & 1u ? T(-x) : x;
+}
+
+template <class T>
+Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound,
+                       unsigned signs) {
   Solved<T> out;
   Small<V3<T>, 6> rows;
   Small<T, 6> rhs;
-  const V3<T>& p0 = in.P[static_cast<std::size_t>(K[0])];
   const T two = lift<T>(2.0);
-  for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
-    const auto I = static_cast<std::size_t>(K[i]);
-    const V3<T> d = sub(in.P[I], p0);
-    rows.push_back({two * d[0], two * d[1], two * d[2]});
-    rhs.push_back(in.P2[I] - in.P2[static_cast<std::size_t>(K[0])]);
+  if (!in.planes) {
+    const V3<T>& p0 = in.P[static_cast<std::size_t>(K[0])];
+    for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
+      const auto I = static_cast<std::size_t>(K[i]);
+      const V3<T> d = sub(in.P[I], p0);
+      rows.push_back({two * d[0], two * d[1], two * d[2]});
+      rhs.push_back(in.P2[I] - in.P2[static_cast<std::size_t>(K[0])]);
+    }
+  } else {
+    // Equal weighted distances: s_i (w_i n_i.x - w_i d_i) = s_0 (w_0 n_0.x - w_0 d_0).
+    const auto I0 = static_cast<std::size_t>(K[0]);
+    for (std::size_t i = 1; i < K.size(); ++i) {
+      const auto I = static_cast<std::size_t>(K[i]);
+      V3<T> row;
+      for (std::size_t k = 0; k < 3; ++k) row[k] = side(signs, i, in.N[I][k]) - side(signs, 0, in.N[I0][k]);
+      rows.push_back(row);
+      rhs.push_back(side(signs, i, in.Nd[I]) - side(signs, 0, in.Nd[I0]));
+    }
   }
   for (int j : M) {
     const auto J = static_cast<std::size_t>(j);
@@ -178,10 +208,27 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
     }
   }
   if (K.size() + M.size() < 4) {
-    // Stationarity: x in p0 + span(p_i - p0, ball centres - p0, halfspace normals).
+    // Stationarity: the gradients are dependent, so x lies in base + the span of the
+    // other points' offsets and the constant gradients. Sites: base p0, offsets p_i - p0
+    // and ball centres - p0. Weighted planes: constant gradients n_i, base the first
+    // active ball's centre (without a ball, only degenerate data is stationary).
     Small<V3<T>, 4> span;
-    for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(in.P[static_cast<std::size_t>(K[i])], p0));
-    for (int j : M) span.push_back(in.ball[static_cast<std::size_t>(j)] ? sub(in.C[static_cast<std::size_t>(j)], p0) : in.C[static_cast<std::size_t>(j)]);
+    V3<T> p0;
+    if (!in.planes) {
+      p0 = in.P[static_cast<std::size_t>(K[0])];
+      for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(in.P[static_cast<std::size_t>(K[i])], p0));
+    } else {
+      if (out.quadric < 0) {
+        out.kind = Solved<T>::Degenerate;
+        return out;
+      }
+      p0 = in.C[static_cast<std::size_t>(out.quadric)];
+      for (int i : K) span.push_back(in.N[static_cast<std::size_t>(i)]);
+    }
+    for (int j : M) {
+      if (in.planes && j == out.quadric) continue;
+      span.push_back(in.ball[static_cast<std::size_t>(j)] ? sub(in.C[static_cast<std::size_t>(j)], p0) : in.C[static_cast<std::size_t>(j)]);
+    }
     Small<V3<T>, 3> normals;
     const T zero = lift<T>(0.0), one = lift<T>(1.0);
     if (span.empty()) {
@@ -357,23 +404,10 @@ class Enumerator {
     bound_ = {b.v, b.s};
   }
 
+  // One active set; for weighted planes, once per choice of the sides of the active planes.
   void consider(const std::vector<int>& K, const std::vector<int>& M) {
-    ++stats.combinations;
-    // Parallel halfspace surfaces (a slab's two sides) never meet in one point: exact on
-    // the doubles, and cheaper than letting the intervals fail on it.
-    for (std::size_t a = 0; a < M.size(); ++a)
-      for (std::size_t b = 0; b < a; ++b)
-        if (parallel_planes(M[a], M[b])) {
-          ++stats.degenerate;
-          ++stats.decided_in_double;
-          return;
-        }
-    if (!opt_.exact_only && try_intervals(K, M)) {
-      ++stats.decided_in_double;
-      return;
-    }
-    ++stats.escalated;
-    exact_combination(K, M);
+    const unsigned sides = din_.planes ? 1u << K.size() : 1u;
+    for (unsigned signs = 0; signs < sides; ++signs) consider(K, M, signs);
   }
 
   SolverResult finish() {
@@ -387,10 +421,11 @@ class Enumerator {
       const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
       r.point[k] = 0.5 * v.lo_double() + 0.5 * v.hi_double();
     }
-    const auto [tu, tv] = best_t2_exact();
-    const MpfrInterval t = sqrt(MpfrInterval(tu, 256) + MpfrInterval(tv, 256) * sd);
-    r.value_lo = t.lo_double();
-    r.value_hi = t.hi_double();
+    const auto [su, sv] = score_exact(e, best_.K, best_.signs);
+    const MpfrInterval score = MpfrInterval(su, 256) + MpfrInterval(sv, 256) * sd;
+    const MpfrInterval value = din_.planes ? score : sqrt(score);  // sites score t², planes t
+    r.value_lo = value.lo_double();
+    r.value_hi = value.hi_double();
     r.active_sites = best_.K;
     r.active_primitives = best_.M;
     r.tie = best_.tie;
@@ -400,6 +435,25 @@ class Enumerator {
   SolverStats stats;
 
  private:
+  void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    ++stats.combinations;
+    // Parallel halfspace surfaces (a slab's two sides) never meet in one point: exact on
+    // the doubles, and cheaper than letting the intervals fail on it.
+    for (std::size_t a = 0; a < M.size(); ++a)
+      for (std::size_t b = 0; b < a; ++b)
+        if (parallel_planes(M[a], M[b])) {
+          ++stats.degenerate;
+          ++stats.decided_in_double;
+          return;
+        }
+    if (!opt_.exact_only && try_intervals(K, M, signs)) {
+      ++stats.decided_in_double;
+      return;
+    }
+    ++stats.escalated;
+    exact_combination(K, M, signs);
+  }
+
   bool parallel_planes(int a, int b) const {
     const Primitive& p = pr_.primitives()[static_cast<std::size_t>(a)];
     const Primitive& q = pr_.primitives()[static_cast<std::size_t>(b)];
@@ -409,18 +463,77 @@ class Enumerator {
     return same || opposite;
   }
 
+  // The score maximised: t² = |x - p_0|² for sites, t = s_0 (w_0 n_0.x - w_0 d_0) for planes.
+  DI score_interval(const V3<DI>& x, const std::vector<int>& K, unsigned signs) const {
+    const auto I = static_cast<std::size_t>(K[0]);
+    if (din_.planes) return side(signs, 0, dot(din_.N[I], x) - din_.Nd[I]);
+    return dot(sub(x, din_.P[I]), sub(x, din_.P[I]));
+  }
+  std::pair<Rational, Rational> score_exact(const Exact& x, const std::vector<int>& K, unsigned signs) const {
+    const auto I = static_cast<std::size_t>(K[0]);
+    if (qin_.planes) {
+      const Rational s = side(signs, 0, Rational(1));
+      return quadratic_at(x, 0, {s * qin_.N[I][0], s * qin_.N[I][1], s * qin_.N[I][2]}, -s * qin_.Nd[I]);
+    }
+    const V3<Rational>& p0 = qin_.P[I];
+    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[I]);
+  }
+
+  // Whether the active functions are the minimum at x (score = their common value).
+  Sgn minimal_interval(const V3<DI>& x, const std::vector<int>& K, const DI& score) const {
+    auto in_K = [&](std::size_t i) { return std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end(); };
+    if (!din_.planes) {
+      for (std::size_t i = 0; i < din_.P.size(); ++i) {
+        if (in_K(i)) continue;
+        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - score);
+        if (sg != Sgn::Pos) return sg == Sgn::Neg ? Sgn::Neg : Sgn::Unknown;
+      }
+      return Sgn::Pos;
+    }
+    const Sgn st = sgn(score);  // the chosen sides must be the actual ones
+    if (st != Sgn::Pos) return st == Sgn::Neg ? Sgn::Neg : Sgn::Unknown;
+    for (std::size_t j = 0; j < din_.N.size(); ++j) {
+      if (in_K(j)) continue;
+      const DI a = dot(din_.N[j], x) - din_.Nd[j];  // w_j |a| >= t iff a - t >= 0 or -a - t >= 0
+      const Sgn up = sgn(a - score), down = sgn(-a - score);
+      if (up == Sgn::Pos || down == Sgn::Pos) continue;
+      if (up == Sgn::Neg && down == Sgn::Neg) return Sgn::Neg;
+      return Sgn::Unknown;
+    }
+    return Sgn::Pos;
+  }
+  bool minimal_exact(const Exact& x, const std::vector<int>& K, const std::pair<Rational, Rational>& score) const {
+    const auto& [su, sv] = score;
+    if (!qin_.planes) {
+      const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(K[0])];
+      for (std::size_t i = 0; i < qin_.P.size(); ++i) {
+        const V3<Rational> beta = {2 * (p0[0] - qin_.P[i][0]), 2 * (p0[1] - qin_.P[i][1]), 2 * (p0[2] - qin_.P[i][2])};
+        const auto [u, v] = quadratic_at(x, 0, beta, qin_.P2[i] - qin_.P2[static_cast<std::size_t>(K[0])]);
+        if (sign_with_root(u, v, x.D) < 0) return false;
+      }
+      return true;
+    }
+    if (sign_with_root(su, sv, x.D) < 0) return false;
+    for (std::size_t j = 0; j < qin_.N.size(); ++j) {
+      const auto [au, av] = quadratic_at(x, 0, qin_.N[j], -qin_.Nd[j]);
+      if (sign_with_root(au - su, av - sv, x.D) < 0 && sign_with_root(-au - su, -av - sv, x.D) < 0) return false;
+    }
+    return true;
+  }
+
   struct Best {
     bool found = false;
     std::vector<int> K, M;
+    unsigned signs = 0;
     int branch = 0;
-    DI t2;
+    DI score;
     std::optional<Exact> exact;
     bool tie = false;
   };
 
   // All decisions in double intervals; false when any is unknown.
-  bool try_intervals(const std::vector<int>& K, const std::vector<int>& M) {
-    const Solved<DI> s = solve_linear(din_, K, M, bound_);
+  bool try_intervals(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    const Solved<DI> s = solve_linear(din_, K, M, bound_, signs);
     if (s.kind == Solved<DI>::Unknown) return false;
     if (s.kind == Solved<DI>::Degenerate) {
       ++stats.degenerate;
@@ -431,22 +544,16 @@ class Enumerator {
     // Decide everything first, then commit, so an escalation never double counts.
     struct Decided {
       int branch;
-      DI t2;
+      DI score;
     };
     std::vector<Decided> keep;
     for (std::size_t b = 0; b < cands->size(); ++b) {
       const V3<DI>& x = (*cands)[b];
-      // Minimality first: most candidates are nearer some other site, a cheap rejection.
-      const V3<DI>& p0 = din_.P[static_cast<std::size_t>(K[0])];
-      const DI t2 = dot(sub(x, p0), sub(x, p0));
-      bool minimal = true;
-      for (std::size_t i = 0; i < din_.P.size() && minimal; ++i) {
-        if (std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end()) continue;
-        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - t2);
-        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
-        minimal = sg == Sgn::Pos;
-      }
-      if (!minimal) continue;
+      // Minimality first: most candidates are nearer some other function, a cheap rejection.
+      const DI score = score_interval(x, K, signs);
+      const Sgn minimal = minimal_interval(x, K, score);
+      if (minimal == Sgn::Unknown) return false;
+      if (minimal == Sgn::Neg) continue;
       signs_.assign(din_.C.size(), 0);
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
@@ -456,24 +563,24 @@ class Enumerator {
         if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
         signs_[j] = as_int(sg);
       }
-      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), t2});
+      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), score});
     }
     auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
     for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
-      if (best_.found && overlap(keep[i].t2, best_.t2)) return false;
+      if (best_.found && overlap(keep[i].score, best_.score)) return false;
       for (std::size_t j = 0; j < i; ++j)
-        if (overlap(keep[i].t2, keep[j].t2)) return false;
+        if (overlap(keep[i].score, keep[j].score)) return false;
     }
     stats.candidates += cands->size();
     for (const Decided& d : keep) {
       ++stats.feasible;
-      if (!best_.found || d.t2.lo() > best_.t2.hi()) set_best(K, M, d.branch, d.t2, std::nullopt);
+      if (!best_.found || d.score.lo() > best_.score.hi()) set_best(K, M, signs, d.branch, d.score, std::nullopt);
     }
     return true;
   }
 
-  void exact_combination(const std::vector<int>& K, const std::vector<int>& M) {
-    const Solved<Rational> s = solve_linear(qin_, K, M, bound_);
+  void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    const Solved<Rational> s = solve_linear(qin_, K, M, bound_, signs);
     if (s.kind != Solved<Rational>::Point && s.kind != Solved<Rational>::Line) {
       ++stats.degenerate;
       return;
@@ -482,7 +589,7 @@ class Enumerator {
     for (std::size_t b = 0; b < cands.size(); ++b) {
       ++stats.candidates;
       const Exact& x = cands[b];
-      std::vector<int> signs(qin_.C.size());
+      std::vector<int> primitive_signs(qin_.C.size());
       for (std::size_t j = 0; j < qin_.C.size(); ++j) {
         Rational alpha = 0, gamma;
         V3<Rational> beta;
@@ -495,35 +602,29 @@ class Enumerator {
           gamma = -qin_.Cterm[j];
         }
         const auto [u, v] = quadratic_at(x, alpha, beta, gamma);
-        signs[j] = sign_with_root(u, v, x.D);
+        primitive_signs[j] = sign_with_root(u, v, x.D);
       }
-      if (!pr_.contains(signs)) continue;
-      const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(K[0])];
-      bool minimal = true;
-      for (std::size_t i = 0; i < qin_.P.size() && minimal; ++i) {
-        const V3<Rational> beta = {2 * (p0[0] - qin_.P[i][0]), 2 * (p0[1] - qin_.P[i][1]), 2 * (p0[2] - qin_.P[i][2])};
-        const auto [u, v] = quadratic_at(x, 0, beta, qin_.P2[i] - qin_.P2[static_cast<std::size_t>(K[0])]);
-        minimal = sign_with_root(u, v, x.D) >= 0;
-      }
-      if (!minimal) continue;
+      if (!pr_.contains(primitive_signs)) continue;
+      const auto score = score_exact(x, K, signs);
+      if (!minimal_exact(x, K, score)) continue;
       ++stats.feasible;
-      const auto [tu, tv] = quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[static_cast<std::size_t>(K[0])]);
-      const MpfrInterval t2m = MpfrInterval(tu, 128) + MpfrInterval(tv, 128) * sqrt(MpfrInterval(x.D, 128));
-      const DI t2(t2m.lo_double(), t2m.hi_double());
+      const auto& [tu, tv] = score;
+      const MpfrInterval sm = MpfrInterval(tu, 128) + MpfrInterval(tv, 128) * sqrt(MpfrInterval(x.D, 128));
+      const DI score_i(sm.lo_double(), sm.hi_double());
       if (!best_.found) {
-        set_best(K, M, static_cast<int>(b), t2, x);
+        set_best(K, M, signs, static_cast<int>(b), score_i, x);
         continue;
       }
       int cmp;
-      if (t2.lo() > best_.t2.hi()) cmp = 1;
-      else if (t2.hi() < best_.t2.lo()) cmp = -1;
+      if (score_i.lo() > best_.score.hi()) cmp = 1;
+      else if (score_i.hi() < best_.score.lo()) cmp = -1;
       else {
         ++stats.exact_comparisons;
-        const auto [bu, bv] = best_t2_exact();
+        const auto [bu, bv] = score_exact(best_exact(), best_.K, best_.signs);
         cmp = sign_two_roots(tu - bu, tv, x.D, -bv, best_exact().D);
       }
       if (cmp > 0) {
-        set_best(K, M, static_cast<int>(b), t2, x);
+        set_best(K, M, signs, static_cast<int>(b), score_i, x);
       } else if (cmp == 0) {
         const Exact& y = best_exact();
         bool same = true;
@@ -533,24 +634,23 @@ class Enumerator {
     }
   }
 
-  void set_best(const std::vector<int>& K, const std::vector<int>& M, int branch, DI t2, std::optional<Exact> e) {
+  void set_best(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int branch, DI score,
+                std::optional<Exact> e) {
     best_.found = true;
     best_.K = K;
     best_.M = M;
+    best_.signs = signs;
     best_.branch = branch;
-    best_.t2 = t2;
+    best_.score = score;
     best_.exact = std::move(e);
     best_.tie = false;
   }
 
   const Exact& best_exact() {
-    if (!best_.exact) best_.exact = exact_candidates(solve_linear(qin_, best_.K, best_.M, bound_), qin_)[static_cast<std::size_t>(best_.branch)];
+    if (!best_.exact)
+      best_.exact = exact_candidates(solve_linear(qin_, best_.K, best_.M, bound_, best_.signs), qin_)
+          [static_cast<std::size_t>(best_.branch)];
     return *best_.exact;
-  }
-  std::pair<Rational, Rational> best_t2_exact() {
-    const Exact& e = best_exact();
-    const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(best_.K[0])];
-    return quadratic_at(e, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[static_cast<std::size_t>(best_.K[0])]);
   }
 
   const Problem& pr_;
@@ -633,19 +733,25 @@ SolverResult run(const Problem& problem, const SolverOptions& options, const std
   return r;
 }
 
+std::size_t objective_count(const Problem& p) {
+  if (!p.sites().empty() && !p.weighted_planes().empty())
+    throw std::invalid_argument("a problem's objective is either distances to sites or weighted plane distances, not both");
+  return p.sites().size() + p.weighted_planes().size();
+}
+
 SolverResult trivial(const Problem& problem) {
   SolverResult r;
-  r.status = problem.sites().empty() ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;
+  r.status = objective_count(problem) == 0 ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;
   return r;
 }
 
 }  // namespace
 
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options) {
-  if (problem.sites().empty() || bounding_ball(problem, problem.root()) < 0) return trivial(problem);
+  if (objective_count(problem) == 0 || bounding_ball(problem, problem.root()) < 0) return trivial(problem);
   std::vector<int> all(problem.primitives().size());
   for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
-  const std::size_t n = problem.sites().size();
+  const std::size_t n = objective_count(problem);
   return run(problem, options, all, [&](auto&& visit) {
     std::vector<int> K;
     std::function<void(std::size_t)> rec = [&](std::size_t from) {
@@ -663,8 +769,9 @@ SolverResult solve_brute_force(const Problem& problem, const SolverOptions& opti
 
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) {
   const int bound = bounding_ball(problem, problem.root());
-  if (problem.sites().empty() || bound < 0) return trivial(problem);
-  if (problem.delaunay_simplices().empty()) return solve_brute_force(problem, options);
+  if (objective_count(problem) == 0 || bound < 0) return trivial(problem);
+  // Weighted planes have no Voronoi hints: only the surfaces are pruned.
+  if (problem.delaunay_simplices().empty() || !problem.weighted_planes().empty()) return solve_brute_force(problem, options);
   SolverStats pruning;
   const std::vector<int> surfaces = surfaces_meeting(problem, bound, pruning);
   const std::vector<bool> missing = sites_missing(problem, bound, pruning);

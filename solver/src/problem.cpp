@@ -8,6 +8,12 @@ int Problem::add_site(const Vec3& p) {
   sites_.push_back(p);
   return static_cast<int>(sites_.size()) - 1;
 }
+int Problem::add_weighted_plane(const Vec3& n, double d, double w) {
+  if (n[0] == 0 && n[1] == 0 && n[2] == 0) throw std::invalid_argument("weighted plane normal is zero");
+  if (!(w > 0)) throw std::invalid_argument("weighted plane weight must be positive");
+  planes_.push_back({n, d, w});
+  return static_cast<int>(planes_.size()) - 1;
+}
 int Problem::add_ball(const Vec3& centre, double radius) {
   if (!(radius > 0)) throw std::invalid_argument("ball radius must be positive");
   primitives_.push_back({Primitive::Kind::Ball, centre, radius});

@@ -29,7 +29,16 @@ class Parser {
     for (std::string a; in >> a;) args.push_back(a);
     if (word == "site") {
       need(args, 3, "site X Y Z");
+      if (!p_.weighted_planes().empty()) fail("a problem has sites or weighted planes, not both");
       p_.add_site({number(args[0]), number(args[1]), number(args[2])});
+    } else if (word == "plane") {
+      need(args, 5, "plane NX NY NZ D W");
+      const Vec3 n{number(args[0]), number(args[1]), number(args[2])};
+      if (n[0] == 0 && n[1] == 0 && n[2] == 0) fail("plane normal is zero");
+      const double w = number(args[4]);
+      if (!(w > 0)) fail("plane weight must be positive, got " + args[4]);
+      if (!p_.sites().empty()) fail("a problem has sites or weighted planes, not both");
+      p_.add_weighted_plane(n, number(args[3]), w);
     } else if (word == "ball") {
       need(args, 5, "ball NAME CX CY CZ R");
       const double r = number(args[4]);
@@ -76,7 +85,7 @@ class Parser {
   }
 
   Problem finish() {
-    if (p_.sites().empty()) fail("no site given");
+    if (p_.sites().empty() && p_.weighted_planes().empty()) fail("no site or plane given");
     if (!region_set_) fail("no region given");
     return std::move(p_);
   }

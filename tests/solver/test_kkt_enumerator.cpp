@@ -243,3 +243,71 @@ TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
   }
   std::printf("[ kkt      ] %ld instances, %ld infeasible, %ld ties\n", instances, infeasible, ties);
 }
+
+TEST(KktEnumerator, WeightedPlanesAnalytic) {
+  // max |z| in the unit ball: (0, 0, +-1), value 1, two optima.
+  ss::Problem one;
+  one.add_weighted_plane({0, 0, 1}, 0, 1);
+  one.set_feasible_region(one.inside(one.add_ball({0, 0, 0}, 1.0)));
+  const ss::SolverResult r1 = ss::solve_brute_force(one);
+  ASSERT_EQ(r1.status, Status::Optimal);
+  EXPECT_NEAR(r1.value_lo, 1.0, 1e-15);
+  EXPECT_EQ(std::fabs(r1.point[2]), 1.0);
+  EXPECT_TRUE(r1.tie);
+  // max min(2 |x|, |z|) in the unit ball: on the circle y = 0 with |z| = 2 |x|:
+  // x = 1/sqrt 5, z = 2/sqrt 5, value 2/sqrt 5 (four symmetric optima).
+  ss::Problem two;
+  two.add_weighted_plane({1, 0, 0}, 0, 2);
+  two.add_weighted_plane({0, 0, 1}, 0, 1);
+  two.set_feasible_region(two.inside(two.add_ball({0, 0, 0}, 1.0)));
+  const ss::SolverResult r2 = ss::solve_pruned(two);
+  ASSERT_EQ(r2.status, Status::Optimal);
+  EXPECT_NEAR(r2.value_lo, 2 / std::sqrt(5.0), 1e-15);
+  EXPECT_NEAR(std::fabs(r2.point[0]), 1 / std::sqrt(5.0), 1e-15);
+  EXPECT_NEAR(r2.point[1], 0.0, 1e-15);
+  EXPECT_TRUE(r2.tie);
+  // Mixing the two kinds of objective is an error.
+  two.add_site({0, 0, 0});
+  EXPECT_THROW(ss::solve_brute_force(two), std::invalid_argument);
+}
+
+TEST(KktEnumerator, WeightedPlanesAgainstDenseSampling) {
+  st::Rng rng(st::test_seed(4203));
+  const long instances = st::scaled(150);
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    const int planes = 2 + static_cast<int>(k % 5);
+    std::vector<std::array<double, 5>> data;
+    for (int i = 0; i < planes; ++i) {
+      const double n0 = rng.uniform(-1, 1), n1 = rng.uniform(-1, 1), n2 = rng.uniform(-1, 1);
+      const double d = rng.uniform(-0.5, 0.5), w = rng.uniform(0.5, 2);
+      p.add_weighted_plane({n0, n1, n2}, d, w);
+      data.push_back({n0, n1, n2, d, w});
+    }
+    const ss::Vec3 c{rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)};
+    const double R = rng.uniform(0.4, 1.0);
+    const int globe = p.add_ball(c, R), half = p.add_halfspace({rng.uniform(-1, 1), rng.uniform(-1, 1), 1}, rng.uniform(0, 0.5));
+    p.set_feasible_region(p.all_of({p.inside(globe), p.inside(half)}));
+    const ss::SolverResult r = ss::solve_brute_force(p);
+    const ss::SolverResult exact = ss::solve_brute_force(p, {.exact_only = true});
+    auto value = [&](const ss::Vec3& x) {
+      double v = INFINITY;
+      for (const auto& q : data) v = std::min(v, q[4] * std::fabs(q[0] * x[0] + q[1] * x[1] + q[2] * x[2] - q[3]));
+      return v;
+    };
+    double sampled = -1;
+    for (int s = 0; s < 3000; ++s) {
+      ss::Vec3 x;
+      do {
+        for (double& xi : x) xi = rng.uniform(-1, 1);
+      } while (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > 1);
+      for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] = c[static_cast<std::size_t>(i)] + R * x[static_cast<std::size_t>(i)];
+      if (feasible(p, x)) sampled = std::max(sampled, value(x));
+    }
+    if (sampled < 0) continue;  // the halfspace may cut most of the ball away
+    ASSERT_EQ(r.status, Status::Optimal) << "instance " << k;
+    ASSERT_LE(sampled, r.value_hi + 1e-9) << "instance " << k;
+    ASSERT_NEAR(value(r.point), 0.5 * (r.value_lo + r.value_hi), 1e-12) << "instance " << k;
+    ASSERT_TRUE(exact.value_lo <= r.value_hi && r.value_lo <= exact.value_hi) << "instance " << k;
+  }
+}

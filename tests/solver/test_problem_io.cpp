@@ -35,6 +35,14 @@ TEST(ProblemIo, ForbiddenRegionsAndNesting) {
   EXPECT_EQ(ss::solve_brute_force(p).status, ss::SolverResult::Status::Optimal);
 }
 
+TEST(ProblemIo, WeightedPlanes) {
+  const ss::Problem p = ss::parse_problem("plane 0 0 1 0 1\nball g 0 0 0 1\nregion inside(g)\n");
+  ASSERT_EQ(p.weighted_planes().size(), 1u);
+  const ss::SolverResult r = ss::solve_pruned(p);
+  ASSERT_EQ(r.status, ss::SolverResult::Status::Optimal);
+  EXPECT_NEAR(r.value_lo, 1.0, 1e-15);
+}
+
 TEST(ProblemIo, ErrorsNameTheLine) {
   EXPECT_NE(error_of("site 0 0\n").find("p.txt:1: expected 'site X Y Z', found 2"), std::string::npos);
   EXPECT_NE(error_of("site 0 0 0\nball b 0 0 0 -1\n").find("p.txt:2: ball radius must be positive"), std::string::npos);
@@ -47,6 +55,9 @@ TEST(ProblemIo, ErrorsNameTheLine) {
             std::string::npos);
   EXPECT_NE(error_of("site 0 0 0\nsimplex 0 4\n").find("p.txt:2: simplex index '4'"), std::string::npos);
   EXPECT_NE(error_of("site 0 0 0\n").find("no region given"), std::string::npos);
+  EXPECT_NE(error_of("site 0 0 0\nplane 0 0 1 0 1\n").find("p.txt:2: a problem has sites or weighted planes"),
+            std::string::npos);
+  EXPECT_NE(error_of("plane 0 0 1 0 -1\n").find("p.txt:1: plane weight must be positive"), std::string::npos);
   EXPECT_NE(error_of("sight 0 0 0\n").find("p.txt:1: unknown statement 'sight'"), std::string::npos);
   EXPECT_THROW(ss::read_problem("/nonexistent/problem.txt"), ss::ProblemParseError);
 }

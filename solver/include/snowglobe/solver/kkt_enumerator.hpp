@@ -45,8 +45,8 @@ struct SolverResult {
   enum class Status { Optimal, Infeasible, Unbounded };
   Status status = Status::Infeasible;
   Vec3 point{};                  // the optimum, rounded to nearest doubles
-  double value_lo = 0, value_hi = 0;  // certified enclosure of max min_i |x - p_i|
-  std::vector<int> active_sites;      // the combination that produced the optimum
+  double value_lo = 0, value_hi = 0;  // certified enclosure of the optimal value of F
+  std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
   bool tie = false;              // another combination reached the same value at another point
   SolverStats stats;

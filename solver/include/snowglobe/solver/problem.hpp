@@ -4,6 +4,9 @@
 //
 //     maximise  F(x) = min_i |x - p_i|   subject to  x in closure(S),
 //
+// or, for angle maximisation (the paper's Appendix B), F(x) = min_i w_i |n_i.x - d_i|
+// over weighted planes instead of sites (one kind of objective per problem),
+//
 // where S is given by a formula over primitives g_j(x) <= 0 (inside a ball:
 // |x - c|² - r² <= 0; inside a halfspace: n.x - d <= 0), combined with and / or / not.
 // The snow globe, the picking region and "outside each forbidden region"
@@ -38,6 +41,8 @@ class Problem {
  public:
   // Distance functions.
   int add_site(const Vec3& p);
+  // Weighted plane distances w |n.x - d| (w > 0; n need not be unit).
+  int add_weighted_plane(const Vec3& n, double d, double w);
   // Primitives (their boundary surfaces are what constraints can make active).
   int add_ball(const Vec3& centre, double radius);
   int add_halfspace(const Vec3& normal, double offset);
@@ -61,6 +66,11 @@ class Problem {
   const std::vector<std::vector<int>>& delaunay_simplices() const noexcept { return simplices_; }
 
   const std::vector<Vec3>& sites() const noexcept { return sites_; }
+  struct WeightedPlane {
+    Vec3 n;
+    double d, w;
+  };
+  const std::vector<WeightedPlane>& weighted_planes() const noexcept { return planes_; }
   const std::vector<Primitive>& primitives() const noexcept { return primitives_; }
   const std::vector<Formula>& nodes() const noexcept { return nodes_; }
   int root() const noexcept { return root_; }
@@ -73,6 +83,7 @@ class Problem {
  private:
   bool eval(int node, const std::vector<int>& signs) const;
   std::vector<Vec3> sites_;
+  std::vector<WeightedPlane> planes_;
   std::vector<Primitive> primitives_;
   std::vector<Formula> nodes_;
   std::vector<std::vector<int>> simplices_;

@@ -3,6 +3,7 @@
 // (snowglobe solve FILE). One statement per line, '#' starts a comment:
 //
 //   site X Y Z                        a distance function |x - (X, Y, Z)|
+//   plane NX NY NZ D W                or a weighted plane distance W |n.x - D| (not both kinds)
 //   ball NAME CX CY CZ R              a primitive: inside means |x - c| <= R
 //   halfspace NAME NX NY NZ D         a primitive: inside means n.x <= D
 //   forbidden NAME C1 R1 C2 R2 N D W  (B1 xor B2) and |n.x - D| <= W; C1, C2, N are 3 numbers each
