@@ -33,7 +33,7 @@ struct SolverStats {
   std::uint64_t escalated = 0;          // combinations that needed exact arithmetic
   std::uint64_t exact_comparisons = 0;  // objective comparisons decided in Q(sqrt D1, sqrt D2)
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
-  std::uint64_t pruned_sites = 0;       // sites dropped: their Voronoi cells miss the bounding ball
+  std::uint64_t pruned_sites = 0;       // site sets dropped: their Voronoi features miss the bounding ball
   double seconds = 0;
 };
 
@@ -56,10 +56,11 @@ struct SolverResult {
 // candidates for n sites and m primitives.
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options = {});
 
-// The production path, same answer: active site sets restricted to single sites and the
-// faces of the problem's Delaunay simplices (brute force when it has none), without
-// sites whose Voronoi cells miss the bounding ball of the region; surfaces restricted to
-// those meeting that ball.
+// The production path, same answer: active site sets restricted to the faces of the
+// problem's Delaunay tets (brute force when it has none), each set's surfaces to those
+// meeting a ball that covers its Voronoi feature (the hull of the circumcentres around
+// the face, when bounded) and the region's bounding ball; sets whose feature misses that
+// ball, or whose sites' cells do, are dropped.
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver
