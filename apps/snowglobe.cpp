@@ -26,10 +26,11 @@ constexpr const char* kUsage =
     "      Delaunay triangulation of a point set (.xyz: 'x y z' lines; or TetGen .node).\n"
     "      Prints vertex and tet counts and the time spent; -o writes PREFIX.node and\n"
     "      PREFIX.ele (TetGen format, 1-based); --check runs the exact validity checker.\n"
-    "  solve PROBLEM [--brute-force] [--exact]\n"
+    "  solve PROBLEM [--pruned | --brute-force] [--exact]\n"
     "      Certified Steiner-point optimisation: maximise the minimum distance to the\n"
     "      sites (or weighted planes) over the region of a problem file (format:\n"
-    "      solver/include/snowglobe/solver/problem_io.hpp). Prints the optimum, an\n"
+    "      solver/include/snowglobe/solver/problem_io.hpp) by branch and bound (or the\n"
+    "      pruned or brute-force enumeration). Prints the optimum, an\n"
     "      enclosure of its value, the active set and the statistics; exit status 4\n"
     "      when the region is empty or unbounded.\n";
 
@@ -92,10 +93,11 @@ int run_delaunay(const std::vector<std::string>& args) {
 int run_solve(const std::vector<std::string>& args) {
   namespace sv = snowglobe::solver;
   std::string input;
-  bool brute = false;
+  bool brute = false, pruned = false;
   sv::SolverOptions options;
   for (const std::string& a : args) {
     if (a == "--brute-force") brute = true;
+    else if (a == "--pruned") pruned = true;
     else if (a == "--exact") options.exact_only = true;
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "'");
     else if (input.empty()) input = a;
@@ -103,18 +105,20 @@ int run_solve(const std::vector<std::string>& args) {
   }
   if (input.empty()) throw UsageError("solve needs a problem file");
   const sv::Problem problem = sv::read_problem(input);
-  const sv::SolverResult r = brute ? sv::solve_brute_force(problem, options) : sv::solve_pruned(problem, options);
+  const sv::SolverResult r = brute    ? sv::solve_brute_force(problem, options)
+                             : pruned ? sv::solve_pruned(problem, options)
+                                      : sv::solve_branch_and_bound(problem, options);
   std::printf("problem     %s: %zu sites, %zu weighted planes, %zu primitives\n", input.c_str(),
               problem.sites().size(), problem.weighted_planes().size(), problem.primitives().size());
   const auto& st = r.stats;
   auto report_stats = [&] {
     std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
-                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %.6f s\n",
+                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %llu boxes, %.6f s\n",
                 static_cast<unsigned long long>(st.combinations), static_cast<unsigned long long>(st.decided_in_double),
                 static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.degenerate),
                 static_cast<unsigned long long>(st.candidates), static_cast<unsigned long long>(st.feasible),
                 static_cast<unsigned long long>(st.exact_comparisons), static_cast<unsigned long long>(st.pruned_surfaces),
-                static_cast<unsigned long long>(st.pruned_sites), st.seconds);
+                static_cast<unsigned long long>(st.pruned_sites), static_cast<unsigned long long>(st.boxes), st.seconds);
   };
   if (r.status != sv::SolverResult::Status::Optimal) {
     std::printf("status      %s\n", r.status == sv::SolverResult::Status::Infeasible

@@ -79,6 +79,8 @@ void run(benchmark::State& state) {
 // Arguments: sites, forbidden regions.
 BENCHMARK(run<ss::solve_pruned>)->Name("pruned")->Args({10, 2})->Args({30, 5})->Args({60, 20})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(run<ss::solve_branch_and_bound>)->Name("branch_and_bound")->Args({10, 2})->Args({30, 5})->Args({60, 20})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(run<ss::solve_brute_force>)->Name("brute_force")->Args({10, 2})->Args({30, 5})
     ->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_MAIN();

@@ -94,6 +94,33 @@ TEST(KktEnumerator, TwoPointsAndAHalfspace) {
   EXPECT_TRUE(r.tie);
 }
 
+TEST(KktEnumerator, BranchAndBoundOnTiesAndPlateaus) {
+  // The continuum of optima of TwoPointsAndAHalfspace, and the cospherical centre.
+  ss::Problem p;
+  p.add_site({-1, 0, 0});
+  p.add_site({1, 0, 0});
+  const int ball = p.add_ball({0, 0, 0}, 1.0), half = p.add_halfspace({0, 0, 1}, 0.25);
+  p.set_feasible_region(p.all_of({p.inside(ball), p.inside(half)}));
+  const ss::SolverResult r = ss::solve_branch_and_bound(p);
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_NEAR(r.value_lo, std::sqrt(2.0), 1e-15);
+  EXPECT_TRUE(r.tie);
+  ss::Problem q;
+  for (int k = 0; k < 3; ++k)
+    for (double s : {-1.0, 1.0}) {
+      ss::Vec3 v{0, 0, 0};
+      v[static_cast<std::size_t>(k)] = s;
+      q.add_site(v);
+    }
+  q.set_feasible_region(q.inside(q.add_ball({0, 0, 0}, 0.5)));
+  const ss::SolverResult c = ss::solve_branch_and_bound(q);
+  ASSERT_EQ(c.status, Status::Optimal);
+  for (double x : c.point) EXPECT_EQ(x, 0.0);
+  EXPECT_FALSE(c.tie);
+  std::printf("[ bnb      ] plateau: %llu boxes; centre: %llu boxes\n", static_cast<unsigned long long>(r.stats.boxes),
+              static_cast<unsigned long long>(c.stats.boxes));
+}
+
 TEST(KktEnumerator, InfeasibleAndUnboundedProblems) {
   ss::Problem empty;
   empty.add_site({0, 0, 0});
@@ -175,6 +202,7 @@ TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
     const ss::SolverResult brute = ss::solve_brute_force(p);
     const ss::SolverResult pruned = ss::solve_pruned(p);
     expect_same(pruned, brute, k, "pruned vs brute force");
+    expect_same(ss::solve_branch_and_bound(p), brute, k, "branch and bound vs brute force");
     if (k % 20 == 0) expect_same(ss::solve_brute_force(p, {.exact_only = true}), brute, k, "exact vs filtered");
     combos += brute.stats.combinations;
     in_double += brute.stats.decided_in_double;
@@ -290,6 +318,7 @@ TEST(KktEnumerator, WeightedPlanesAgainstDenseSampling) {
     p.set_feasible_region(p.all_of({p.inside(globe), p.inside(half)}));
     const ss::SolverResult r = ss::solve_brute_force(p);
     const ss::SolverResult exact = ss::solve_brute_force(p, {.exact_only = true});
+    expect_same(ss::solve_branch_and_bound(p), r, k, "branch and bound vs brute force (planes)");
     auto value = [&](const ss::Vec3& x) {
       double v = INFINITY;
       for (const auto& q : data) v = std::min(v, q[4] * std::fabs(q[0] * x[0] + q[1] * x[1] + q[2] * x[2] - q[3]));

@@ -34,6 +34,7 @@ struct SolverStats {
   std::uint64_t exact_comparisons = 0;  // objective comparisons decided in Q(sqrt D1, sqrt D2)
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
   std::uint64_t pruned_sites = 0;       // site sets dropped: their Voronoi features miss the bounding ball
+  std::uint64_t boxes = 0;              // branch and bound: boxes examined
   double seconds = 0;
 };
 
@@ -62,5 +63,12 @@ SolverResult solve_brute_force(const Problem& problem, const SolverOptions& opti
 // the face, when bounded) and the region's bounding ball; sets whose feature misses that
 // ball, or whose sites' cells do, are dropped.
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options = {});
+
+// Spatial branch and bound in front of the same certified enumeration: boxes of the
+// region's bounding ball are split best-first while their interval upper bound on F can
+// beat the incumbent; in each surviving small box, only the sites that can be nearest
+// there and the surfaces that cross it are enumerated. The optimum lies in a surviving
+// box with its whole active set local to it, so the answer is the same.
+SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver
