@@ -32,33 +32,6 @@ double to_double_up(const Rational& x) { return mpq_to_double(x, MPFR_RNDU); }
 int sign(const Rational& x) { return x.sign(); }
 int sign(const Integer& x) { return x.sign(); }
 
-// DoubleInterval ----------------------------------------------------------------------
-
-namespace {
-double down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
-double up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
-}  // namespace
-
-DoubleInterval operator+(DoubleInterval a, DoubleInterval b) { return {down(a.lo_ + b.lo_), up(a.hi_ + b.hi_)}; }
-DoubleInterval operator-(DoubleInterval a, DoubleInterval b) { return {down(a.lo_ - b.hi_), up(a.hi_ - b.lo_)}; }
-DoubleInterval operator*(DoubleInterval a, DoubleInterval b) {
-  const double p[4] = {a.lo_ * b.lo_, a.lo_ * b.hi_, a.hi_ * b.lo_, a.hi_ * b.hi_};
-  return {down(*std::min_element(p, p + 4)), up(*std::max_element(p, p + 4))};
-}
-DoubleInterval operator/(DoubleInterval a, DoubleInterval b) {
-  const double p[4] = {a.lo_ / b.lo_, a.lo_ / b.hi_, a.hi_ / b.lo_, a.hi_ / b.hi_};
-  return {down(*std::min_element(p, p + 4)), up(*std::max_element(p, p + 4))};
-}
-DoubleInterval sqr(DoubleInterval a) {
-  const double l = std::fabs(a.lo_), h = std::fabs(a.hi_);
-  const double mx = std::max(l, h), mn = a.contains(0.0) ? 0.0 : std::min(l, h);
-  return {mn == 0.0 ? 0.0 : down(mn * mn), up(mx * mx)};
-}
-DoubleInterval sqrt(DoubleInterval a) {
-  const double l = std::max(a.lo_, 0.0);
-  return {l == 0.0 ? 0.0 : std::max(0.0, down(std::sqrt(l))), up(std::sqrt(std::max(a.hi_, 0.0)))};
-}
-
 // MpfrInterval ------------------------------------------------------------------------
 
 MpfrInterval::MpfrInterval(mpfr_prec_t precision) {
