@@ -88,4 +88,38 @@ bool Problem::contains(const std::vector<int>& primitive_signs) const {
   return false;
 }
 
+Problem::Membership Problem::eval3(int node, const std::vector<int>& signs) const {
+  using M = Membership;
+  const Formula& f = nodes_[static_cast<std::size_t>(node)];
+  switch (f.op) {
+    case Formula::Op::Inside:
+    case Formula::Op::Outside: {
+      const int s = signs[static_cast<std::size_t>(f.primitive)];
+      if (s == 0) return M::Unknown;
+      return (s < 0) == (f.op == Formula::Op::Inside) ? M::Inside : M::Outside;
+    }
+    case Formula::Op::Not: {
+      const M t = eval3(f.children[0], signs);
+      return t == M::Unknown ? t : (t == M::Inside ? M::Outside : M::Inside);
+    }
+    case Formula::Op::And:
+    case Formula::Op::Or: {
+      // And: one Outside decides; Or: one Inside decides.
+      const M decisive = f.op == Formula::Op::And ? M::Outside : M::Inside;
+      M r = f.op == Formula::Op::And ? M::Inside : M::Outside;
+      for (int c : f.children) {
+        const M t = eval3(c, signs);
+        if (t == decisive) return t;
+        if (t == M::Unknown) r = t;
+      }
+      return r;
+    }
+  }
+  return M::Unknown;
+}
+
+Problem::Membership Problem::classify(const std::vector<int>& primitive_signs) const {
+  return root_ < 0 ? Membership::Inside : eval3(root_, primitive_signs);
+}
+
 }  // namespace snowglobe::solver

@@ -80,8 +80,15 @@ class Problem {
   // true when some choice of sides for the zero entries satisfies the formula.
   bool contains(const std::vector<int>& primitive_signs) const;
 
+  // Three-valued evaluation for a region of space (a box) given each primitive's sign
+  // there (0: unknown, its surface may cross): certainly inside S, certainly outside,
+  // or unknown. Conservative: Unknown when the signs cannot decide.
+  enum class Membership { Outside, Inside, Unknown };
+  Membership classify(const std::vector<int>& primitive_signs) const;
+
  private:
   bool eval(int node, const std::vector<int>& signs) const;
+  Membership eval3(int node, const std::vector<int>& signs) const;
   std::vector<Vec3> sites_;
   std::vector<WeightedPlane> planes_;
   std::vector<Primitive> primitives_;

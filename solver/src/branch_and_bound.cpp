@@ -1,0 +1,141 @@
+// Spatial branch and bound in front of the certified enumeration (kkt_enumerator.hpp).
+#include "kkt_internal.hpp"
+
+#include <queue>
+#include <set>
+
+namespace snowglobe::solver {
+
+using namespace detail;
+
+namespace {
+
+struct Box {
+  V3<DI> x;   // the box as an interval vector
+  double ub;  // upper bound on the score over it
+  int depth;
+  // What can matter inside: a child inherits these from its parent, since a site that
+  // cannot be nearest in the parent cannot in the child, and a primitive whose sign is
+  // certain on the parent keeps it on the child (signs hold those).
+  std::vector<int> sites, surfaces;
+  std::vector<int> signs;
+  bool operator<(const Box& o) const { return ub < o.ub; }
+};
+
+// Range of (x - c)² over an interval x.
+DI square_range(const DI& x, const DI& c) {
+  const DI d = x - c;
+  return sqr(d);
+}
+
+}  // namespace
+
+SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const int bound = bounding_ball(problem, problem.root());
+  if (objective_count(problem) == 0 || bound < 0) return trivial(problem);
+  const Inputs<DI> in = make_inputs<DI>(problem);
+  const std::size_t n = objective_count(problem), np = problem.primitives().size();
+  const Primitive& bb = problem.primitives()[static_cast<std::size_t>(bound)];
+  Enumerator e(problem, options, bound);
+
+  // Score bounds over a box: sites t² = |x - p|², planes t = |w n.x - w d|.
+  auto objective_range = [&](std::size_t i, const V3<DI>& x) {
+    if (in.planes) {
+      const DI a = dot(in.N[i], x) - in.Nd[i];
+      const double hi = std::max(std::fabs(a.lo()), std::fabs(a.hi()));
+      const double lo = (a.lo() <= 0 && a.hi() >= 0) ? 0.0 : std::min(std::fabs(a.lo()), std::fabs(a.hi()));
+      return DI(lo, hi);
+    }
+    return square_range(x[0], in.P[i][0]) + square_range(x[1], in.P[i][1]) + square_range(x[2], in.P[i][2]);
+  };
+  auto primitive_sign = [&](std::size_t j, const V3<DI>& x) {
+    const DI g = in.ball[j] ? square_range(x[0], in.C[j][0]) + square_range(x[1], in.C[j][1]) +
+                                  square_range(x[2], in.C[j][2]) - (dot(in.C[j], in.C[j]) - in.Cterm[j])
+                            : dot(in.C[j], x) - in.Cterm[j];
+    return g.lo() > 0 ? 1 : (g.hi() < 0 ? -1 : 0);
+  };
+
+  // A lower bound on the optimum from feasible box centres (prunes, never answers).
+  double point_bound = -INFINITY;
+  std::set<std::pair<std::vector<int>, std::vector<int>>> tried;
+  std::vector<int> K, M;
+  std::priority_queue<Box> queue;
+  {
+    const double R = bb.s;
+    Box root{{DI(bb.v[0] - R, bb.v[0] + R), DI(bb.v[1] - R, bb.v[1] + R), DI(bb.v[2] - R, bb.v[2] + R)}, INFINITY, 0,
+             {}, {}, std::vector<int>(np, 0)};
+    for (std::size_t i = 0; i < n; ++i) root.sites.push_back(static_cast<int>(i));
+    for (std::size_t j = 0; j < np; ++j) root.surfaces.push_back(static_cast<int>(j));
+    queue.push(std::move(root));
+  }
+  const double leaf_size = 1e-3 * bb.s;
+  std::vector<int> still_sites, still_surfaces;
+  while (!queue.empty()) {
+    Box box = queue.top();
+    queue.pop();
+    if (box.ub < std::max(e.incumbent(), point_bound)) continue;  // cannot beat what is known
+    ++e.stats.boxes;
+    // Surfaces that still cross the box; the others get their certain sign.
+    still_surfaces.clear();
+    for (int j : box.surfaces) {
+      const int sg = primitive_sign(static_cast<std::size_t>(j), box.x);
+      box.signs[static_cast<std::size_t>(j)] = sg;
+      if (sg == 0) still_surfaces.push_back(j);
+    }
+    if (problem.classify(box.signs) == Problem::Membership::Outside) continue;
+    double ub = INFINITY;
+    for (int i : box.sites) ub = std::min(ub, objective_range(static_cast<std::size_t>(i), box.x).hi());
+    if (ub < std::max(e.incumbent(), point_bound)) continue;
+    still_sites.clear();
+    for (int i : box.sites)
+      if (objective_range(static_cast<std::size_t>(i), box.x).lo() <= ub) still_sites.push_back(i);
+    // The centre, if certainly feasible, bounds the optimum from below.
+    {
+      const V3<DI> c{DI(0.5 * (box.x[0].lo() + box.x[0].hi())), DI(0.5 * (box.x[1].lo() + box.x[1].hi())),
+                     DI(0.5 * (box.x[2].lo() + box.x[2].hi()))};
+      std::vector<int> at_centre = box.signs;
+      bool certain = true;
+      for (int j : still_surfaces) {
+        at_centre[static_cast<std::size_t>(j)] = primitive_sign(static_cast<std::size_t>(j), c);
+        certain &= at_centre[static_cast<std::size_t>(j)] != 0;
+      }
+      if (certain && problem.classify(at_centre) == Problem::Membership::Inside) {
+        double value = INFINITY;
+        for (int i : still_sites) value = std::min(value, objective_range(static_cast<std::size_t>(i), c).lo());
+        point_bound = std::max(point_bound, value);
+      }
+    }
+    const double size = std::max({box.x[0].hi() - box.x[0].lo(), box.x[1].hi() - box.x[1].lo(), box.x[2].hi() - box.x[2].lo()});
+    const bool small_sets = still_sites.size() <= 4 && still_surfaces.size() <= 3;
+    if (small_sets || size < leaf_size || box.depth >= 40) {
+      // Every combination of the local functions and surfaces, once per solve.
+      for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
+        if (k.empty()) return;
+        for_each_subset(still_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
+          if (tried.insert({k, m}).second) e.consider(k, m);
+        });
+      });
+      continue;
+    }
+    // Split along the longest axis; the children inherit what can still matter.
+    std::size_t axis = 0;
+    for (std::size_t k = 1; k < 3; ++k)
+      if (box.x[k].hi() - box.x[k].lo() > box.x[axis].hi() - box.x[axis].lo()) axis = k;
+    const double mid = 0.5 * (box.x[axis].lo() + box.x[axis].hi());
+    box.sites = still_sites;
+    box.surfaces = still_surfaces;
+    box.ub = ub;
+    ++box.depth;
+    Box upper = box;
+    box.x[axis] = DI(box.x[axis].lo(), mid);
+    upper.x[axis] = DI(mid, upper.x[axis].hi());
+    queue.push(std::move(box));
+    queue.push(std::move(upper));
+  }
+  SolverResult r = e.finish();
+  r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace snowglobe::solver

@@ -1,0 +1,717 @@
+#pragma once
+// Shared internals of the KKT optimizers (kkt_enumerator.cpp, branch_and_bound.cpp):
+// interval and exact arithmetic for one active set, its linear system and candidates,
+// and the Enumerator that decides candidates and keeps the certified best. Not installed.
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+#include <snowglobe/solver/kkt_enumerator.hpp>
+#include <snowglobe/solver/number.hpp>
+
+namespace snowglobe::solver::detail {
+
+
+using DI = DoubleInterval;
+template <class T>
+using V3 = std::array<T, 3>;
+
+template <class T>
+T dot(const V3<T>& a, const V3<T>& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+template <class T>
+V3<T> sub(const V3<T>& a, const V3<T>& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+template <class T>
+V3<T> cross(const V3<T>& a, const V3<T>& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// A fixed-capacity vector: combinations have at most 4 rows, so no heap traffic.
+template <class T, std::size_t N>
+class Small {
+ public:
+  void push_back(const T& x) { data_[size_++] = x; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+  T& back() { return data_[size_ - 1]; }
+  const T* begin() const { return data_.data(); }
+  const T* end() const { return data_.data() + size_; }
+
+ private:
+  std::array<T, N> data_{};
+  std::size_t size_ = 0;
+};
+
+// What is known about a sign: exact for rationals; intervals may not know.
+enum class Sgn { Neg, Zero, Pos, Unknown };
+inline Sgn sgn(const Rational& x) { return x.sign() < 0 ? Sgn::Neg : (x.sign() > 0 ? Sgn::Pos : Sgn::Zero); }
+inline Sgn sgn(const DI& x) {
+  if (x.lo() > 0) return Sgn::Pos;
+  if (x.hi() < 0) return Sgn::Neg;
+  if (x.lo() == 0 && x.hi() == 0) return Sgn::Zero;
+  return Sgn::Unknown;
+}
+inline int as_int(Sgn s) { return s == Sgn::Neg ? -1 : (s == Sgn::Pos ? 1 : 0); }
+
+// The problem's numbers in arithmetic T: sites, primitive data, and for each primitive
+// g(x) = alpha |x|² + beta . x + gamma (ball: |x - c|² - r², halfspace: n.x - d).
+template <class T>
+struct Inputs {
+  bool planes = false;  // the objective: weighted planes (true) or sites
+  std::vector<V3<T>> N;  // objective planes, scaled by their weights: w n, w d
+  std::vector<T> Nd;
+  std::vector<V3<T>> P, C;
+  std::vector<T> P2;     // |p|²
+  std::vector<T> Cterm;  // ball: |c|² - r²; halfspace: d
+  std::vector<bool> ball;
+};
+
+template <class T>
+T lift(double x);
+template <>
+inline Rational lift<Rational>(double x) {
+  return to_rational(x);
+}
+template <>
+inline DI lift<DI>(double x) {
+  return DI(x);
+}
+
+template <class T>
+Inputs<T> make_inputs(const Problem& pr) {
+  Inputs<T> in;
+  in.planes = !pr.weighted_planes().empty();
+  for (const auto& wp : pr.weighted_planes()) {
+    const T w = lift<T>(wp.w);
+    in.N.push_back({w * lift<T>(wp.n[0]), w * lift<T>(wp.n[1]), w * lift<T>(wp.n[2])});
+    in.Nd.push_back(w * lift<T>(wp.d));
+  }
+  for (const Vec3& p : pr.sites()) {
+    in.P.push_back({lift<T>(p[0]), lift<T>(p[1]), lift<T>(p[2])});
+    in.P2.push_back(dot(in.P.back(), in.P.back()));
+  }
+  for (const Primitive& q : pr.primitives()) {
+    in.C.push_back({lift<T>(q.v[0]), lift<T>(q.v[1]), lift<T>(q.v[2])});
+    const bool ball = q.kind == Primitive::Kind::Ball;
+    in.ball.push_back(ball);
+    const T s = lift<T>(q.s);
+    in.Cterm.push_back(ball ? dot(in.C.back(), in.C.back()) - s * s : s);
+  }
+  return in;
+}
+
+// The linear equations of a combination and the point or line they define.
+template <class T>
+struct Solved {
+  enum Kind { Point, Line, Degenerate, Unknown } kind = Degenerate;
+  V3<T> x0, d;
+  int quadric = -1;
+};
+
+template <class T>
+Sgn vector_zero(const V3<T>& v) {  // Zero: all exactly 0; Pos: certainly nonzero
+  bool unknown = false;
+  for (const T& c : v) {
+    const Sgn s = sgn(c);
+    if (s == Sgn::Pos || s == Sgn::Neg) return Sgn::Pos;
+    unknown |= s == Sgn::Unknown;
+  }
+  return unknown ? Sgn::Unknown : Sgn::Zero;
+}
+
+// The bounding ball of the region, for recognising solutions that lie outside it.
+struct Bound {
+  Vec3 centre{};
+  double radius = 0;
+};
+
+// Whether x = numerator / det, with det possibly 0, certainly lies outside the bound:
+// |x_k| >= |N_k| / max|det| > |c_k| + r for some k. Then the system is singular (no
+// isolated solution) or its solution is infeasible; either way there is no candidate.
+inline bool far_outside(const DI& det, const V3<DI>& numerator, const Bound& b) {
+  const double dmax = std::max(std::fabs(det.lo()), std::fabs(det.hi()));
+  for (std::size_t k = 0; k < 3; ++k) {
+    const DI& n = numerator[k];
+    const double nmin = n.lo() > 0 ? n.lo() : (n.hi() < 0 ? -n.hi() : 0.0);
+    if (nmin > 0 && nmin > (std::fabs(b.centre[k]) + b.radius) * dmax * (1 + 1e-12)) return true;
+  }
+  return false;
+}
+inline bool far_outside(const Rational&, const V3<Rational>&, const Bound&) { return false; }
+
+// Whether the line a1.x = b1, a2.x = b2 certainly misses the bounding ball. On the
+// line F(x) = (a2.x - b2)|a1|² - (a1.x - b1)(a1.a2) vanishes; F is affine with gradient
+// G = a2|a1|² - a1(a1.a2), the part of a2 orthogonal to a1, small for nearly parallel
+// planes. |F(c)| > |G| r means F has no zero in the ball, so neither has the line.
+inline bool line_misses(const V3<DI>& a1, const DI& b1, const V3<DI>& a2, const DI& b2, const Bound& b) {
+  const V3<DI> c{DI(b.centre[0]), DI(b.centre[1]), DI(b.centre[2])};
+  const DI n11 = dot(a1, a1), n12 = dot(a1, a2);
+  const DI F = (dot(a2, c) - b2) * n11 - (dot(a1, c) - b1) * n12;
+  const V3<DI> G{a2[0] * n11 - a1[0] * n12, a2[1] * n11 - a1[1] * n12, a2[2] * n11 - a1[2] * n12};
+  return (sqr(F) - dot(G, G) * DI(b.radius * b.radius)).lo() > 0 && b.radius >= 0;
+}
+inline bool line_misses(const V3<Rational>&, const Rational&, const V3<Rational>&, const Rational&, const Bound&) {
+  return false;
+}
+
+// The side of objective plane i in a combination: bit i of signs set means the active
+// value is -(w n.x - w d).
+template <class T>
+T side(unsigned signs, std::size_t i, const T& x) {
+  return (signs >> i) & 1u ? T(-x) : x;
+}
+
+template <class T>
+Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound,
+                       unsigned signs) {
+  Solved<T> out;
+  Small<V3<T>, 6> rows;
+  Small<T, 6> rhs;
+  const T two = lift<T>(2.0);
+  if (!in.planes) {
+    const V3<T>& p0 = in.P[static_cast<std::size_t>(K[0])];
+    for (std::size_t i = 1; i < K.size(); ++i) {  // bisector planes
+      const auto I = static_cast<std::size_t>(K[i]);
+      const V3<T> d = sub(in.P[I], p0);
+      rows.push_back({two * d[0], two * d[1], two * d[2]});
+      rhs.push_back(in.P2[I] - in.P2[static_cast<std::size_t>(K[0])]);
+    }
+  } else {
+    // Equal weighted distances: s_i (w_i n_i.x - w_i d_i) = s_0 (w_0 n_0.x - w_0 d_0).
+    const auto I0 = static_cast<std::size_t>(K[0]);
+    for (std::size_t i = 1; i < K.size(); ++i) {
+      const auto I = static_cast<std::size_t>(K[i]);
+      V3<T> row;
+      for (std::size_t k = 0; k < 3; ++k) row[k] = side(signs, i, in.N[I][k]) - side(signs, 0, in.N[I0][k]);
+      rows.push_back(row);
+      rhs.push_back(side(signs, i, in.Nd[I]) - side(signs, 0, in.Nd[I0]));
+    }
+  }
+  for (int j : M) {
+    const auto J = static_cast<std::size_t>(j);
+    if (!in.ball[J]) {
+      rows.push_back(in.C[J]);
+      rhs.push_back(in.Cterm[J]);
+    } else if (out.quadric < 0) {
+      out.quadric = j;
+    } else {  // radical plane of two spheres
+      const auto Q = static_cast<std::size_t>(out.quadric);
+      const V3<T> d = sub(in.C[J], in.C[Q]);
+      rows.push_back({two * d[0], two * d[1], two * d[2]});
+      rhs.push_back(in.Cterm[J] - in.Cterm[Q]);
+    }
+  }
+  if (K.size() + M.size() < 4) {
+    // Stationarity: the gradients are dependent, so x lies in base + the span of the
+    // other points' offsets and the constant gradients. Sites: base p0, offsets p_i - p0
+    // and ball centres - p0. Weighted planes: constant gradients n_i, base the first
+    // active ball's centre (without a ball, only degenerate data is stationary).
+    Small<V3<T>, 4> span;
+    V3<T> p0;
+    if (!in.planes) {
+      p0 = in.P[static_cast<std::size_t>(K[0])];
+      for (std::size_t i = 1; i < K.size(); ++i) span.push_back(sub(in.P[static_cast<std::size_t>(K[i])], p0));
+    } else {
+      if (out.quadric < 0) {
+        out.kind = Solved<T>::Degenerate;
+        return out;
+      }
+      p0 = in.C[static_cast<std::size_t>(out.quadric)];
+      for (int i : K) span.push_back(in.N[static_cast<std::size_t>(i)]);
+    }
+    for (int j : M) {
+      if (in.planes && j == out.quadric) continue;
+      span.push_back(in.ball[static_cast<std::size_t>(j)] ? sub(in.C[static_cast<std::size_t>(j)], p0) : in.C[static_cast<std::size_t>(j)]);
+    }
+    Small<V3<T>, 3> normals;
+    const T zero = lift<T>(0.0), one = lift<T>(1.0);
+    if (span.empty()) {
+      normals.push_back({one, zero, zero});
+      normals.push_back({zero, one, zero});
+      normals.push_back({zero, zero, one});
+    } else if (span.size() == 1) {
+      const Sgn z = vector_zero(span[0]);
+      if (z != Sgn::Pos) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+      // Two independent normals: cross with the axis of the smallest component's
+      // magnitude... any axis whose cross product is certainly nonzero works.
+      const V3<T> axes[3] = {{one, zero, zero}, {zero, one, zero}, {zero, zero, one}};
+      V3<T> w1{};
+      bool found = false;
+      for (const V3<T>& e : axes) {
+        w1 = cross(span[0], e);
+        if (vector_zero(w1) == Sgn::Pos) {
+          found = true;
+          break;
+        }
+      }
+      if (!found) {
+        out.kind = Solved<T>::Unknown;
+        return out;
+      }
+      normals.push_back(w1);
+      normals.push_back(cross(span[0], w1));
+    } else if (span.size() == 2) {
+      const V3<T> w = cross(span[0], span[1]);
+      const Sgn z = vector_zero(w);
+      if (z != Sgn::Pos) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+      normals.push_back(w);
+    } else {
+      const Sgn z = sgn(dot(span[0], cross(span[1], span[2])));
+      if (z == Sgn::Zero || z == Sgn::Unknown) {
+        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        return out;
+      }
+    }
+    for (const V3<T>& w : normals) {
+      rows.push_back(w);
+      rhs.push_back(dot(w, p0));
+    }
+  }
+  // Cramer's rule on three rows (a line adds the direction d with right side 0).
+  auto cramer = [&](const V3<T>& a, const V3<T>& b, const V3<T>& c, const T& ra, const T& rb, const T& rc,
+                    V3<T>& x) -> Sgn {
+    const T det = dot(a, cross(b, c));
+    const Sgn s = sgn(det);
+    if (s == Sgn::Zero) return s;
+    // x = (ra (b x c) + rb (c x a) + rc (a x b)) / det
+    const V3<T> bc = cross(b, c), ca = cross(c, a), ab = cross(a, b);
+    V3<T> num;
+    for (std::size_t k = 0; k < 3; ++k) num[k] = ra * bc[k] + rb * ca[k] + rc * ab[k];
+    if (s == Sgn::Unknown) return far_outside(det, num, bound) ? Sgn::Zero : s;
+    for (std::size_t k = 0; k < 3; ++k) x[k] = num[k] / det;
+    return Sgn::Pos;
+  };
+  if (out.quadric < 0 && rows.size() == 3) {
+    const Sgn s = cramer(rows[0], rows[1], rows[2], rhs[0], rhs[1], rhs[2], out.x0);
+    out.kind = s == Sgn::Pos ? Solved<T>::Point : (s == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown);
+    return out;
+  }
+  if (out.quadric >= 0 && rows.size() == 2) {
+    out.d = cross(rows[0], rows[1]);
+    Sgn s = cramer(rows[0], rows[1], out.d, rhs[0], rhs[1], lift<T>(0.0), out.x0);
+    // Nearly parallel planes (a lens's radical plane and its slab): the intervals cannot
+    // solve, but can show the line far from the region.
+    if (s == Sgn::Unknown && line_misses(rows[0], rhs[0], rows[1], rhs[1], bound)) s = Sgn::Zero;
+    out.kind = s == Sgn::Pos ? Solved<T>::Line : (s == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown);
+    return out;
+  }
+  out.kind = Solved<T>::Degenerate;
+  return out;
+}
+
+// Exact candidate X + Y sqrt(D).
+struct Exact {
+  V3<Rational> X, Y;
+  Rational D;
+};
+
+inline int sign_with_root(const Rational& u, const Rational& v, const Rational& D) {
+  const int su = u.sign(), sv = (D == 0) ? 0 : v.sign();
+  if (sv == 0) return su;
+  if (su == 0) return sv;
+  if (su == sv) return su;
+  const Rational uu = u * u, vv = v * v * D;
+  const int c = uu.compare(vv);
+  return c > 0 ? su : (c < 0 ? sv : 0);
+}
+inline int sign_two_roots(const Rational& A, const Rational& B, const Rational& D1, const Rational& C, const Rational& D2) {
+  const int sw = sign_with_root(A, B, D1);
+  const int sc = (D2 == 0) ? 0 : C.sign();
+  if (sc == 0) return sw;
+  if (sw == 0) return sc;
+  if (sw == sc) return sw;
+  const int c = sign_with_root(A * A + B * B * D1 - C * C * D2, 2 * A * B, D1);
+  return c > 0 ? sw : (c < 0 ? sc : 0);
+}
+inline std::pair<Rational, Rational> quadratic_at(const Exact& c, const Rational& alpha, const V3<Rational>& beta,
+                                           const Rational& gamma) {
+  return {alpha * (dot(c.X, c.X) + c.D * dot(c.Y, c.Y)) + dot(beta, c.X) + gamma,
+          2 * alpha * dot(c.X, c.Y) + dot(beta, c.Y)};
+}
+
+inline std::vector<Exact> exact_candidates(const Solved<Rational>& s, const Inputs<Rational>& in) {
+  if (s.kind == Solved<Rational>::Point) return {{s.x0, {0, 0, 0}, 0}};
+  const auto Q = static_cast<std::size_t>(s.quadric);
+  const V3<Rational> w = sub(s.x0, in.C[Q]);
+  const Rational A = dot(s.d, s.d), B = 2 * dot(s.d, w);
+  // |x0 + s d - c|² = r² with r² = |c|² - Cterm.
+  const Rational r2 = dot(in.C[Q], in.C[Q]) - in.Cterm[Q];
+  const Rational Cc = dot(w, w) - r2;
+  const Rational D = B * B - 4 * A * Cc;
+  if (D < 0) return {};
+  Exact e;
+  for (std::size_t k = 0; k < 3; ++k) {
+    e.X[k] = s.x0[k] - s.d[k] * B / (2 * A);
+    e.Y[k] = D == 0 ? Rational(0) : s.d[k] / (2 * A);
+  }
+  e.D = D;
+  if (D == 0) return {e};
+  Exact f = e;
+  for (auto& y : f.Y) y = -y;
+  return {e, f};  // s = (-B + sqrt D) / 2A first, as in interval_candidates
+}
+
+// Interval candidates, same order as exact_candidates; nullopt when unknown.
+inline std::optional<std::vector<V3<DI>>> interval_candidates(const Solved<DI>& s, const Inputs<DI>& in) {
+  if (s.kind == Solved<DI>::Point) return std::vector<V3<DI>>{s.x0};
+  const auto Q = static_cast<std::size_t>(s.quadric);
+  const V3<DI> w = sub(s.x0, in.C[Q]);
+  const DI r2 = dot(in.C[Q], in.C[Q]) - in.Cterm[Q];
+  const DI A = dot(s.d, s.d), B = DI(2.0) * dot(s.d, w), Cc = dot(w, w) - r2;
+  const DI D = B * B - DI(4.0) * A * Cc;
+  const Sgn sd = sgn(D), sa = sgn(A);
+  if (sa != Sgn::Pos) return std::nullopt;
+  if (sd == Sgn::Neg) return std::vector<V3<DI>>{};
+  if (sd != Sgn::Pos) return std::nullopt;
+  const DI root = sqrt(D), den = DI(2.0) * A;
+  std::vector<V3<DI>> out;
+  for (const DI& sroot : {root, -root}) {
+    const DI t = (-B + sroot) / den;
+    out.push_back({s.x0[0] + t * s.d[0], s.x0[1] + t * s.d[1], s.x0[2] + t * s.d[2]});
+  }
+  return out;
+}
+
+// Whether the formula confines x to a ball: the first Inside(ball) under a chain of Ands.
+inline int bounding_ball(const Problem& p, int node) {
+  if (node < 0) return -1;
+  const Formula& f = p.nodes()[static_cast<std::size_t>(node)];
+  if (f.op == Formula::Op::Inside)
+    return p.primitives()[static_cast<std::size_t>(f.primitive)].kind == Primitive::Kind::Ball ? f.primitive : -1;
+  if (f.op == Formula::Op::And)
+    for (int c : f.children)
+      if (const int b = bounding_ball(p, c); b >= 0) return b;
+  return -1;
+}
+
+class Enumerator {
+ public:
+  Enumerator(const Problem& p, const SolverOptions& o, int bounding)
+      : pr_(p), opt_(o), din_(make_inputs<DI>(p)), qin_(make_inputs<Rational>(p)) {
+    const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
+    bound_ = {b.v, b.s};
+  }
+
+  // One active set; for weighted planes, once per choice of the sides of the active planes.
+  void consider(const std::vector<int>& K, const std::vector<int>& M) {
+    const unsigned sides = din_.planes ? 1u << K.size() : 1u;
+    for (unsigned signs = 0; signs < sides; ++signs) consider(K, M, signs);
+  }
+
+  SolverResult finish() {
+    SolverResult r;
+    r.stats = stats;
+    if (!best_.found) return r;
+    r.status = SolverResult::Status::Optimal;
+    const Exact& e = best_exact();
+    const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
+    for (std::size_t k = 0; k < 3; ++k) {
+      const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
+      r.point[k] = 0.5 * v.lo_double() + 0.5 * v.hi_double();
+    }
+    const auto [su, sv] = score_exact(e, best_.K, best_.signs);
+    const MpfrInterval score = MpfrInterval(su, 256) + MpfrInterval(sv, 256) * sd;
+    const MpfrInterval value = din_.planes ? score : sqrt(score);  // sites score t², planes t
+    r.value_lo = value.lo_double();
+    r.value_hi = value.hi_double();
+    r.active_sites = best_.K;
+    r.active_primitives = best_.M;
+    r.tie = best_.tie;
+    return r;
+  }
+
+  SolverStats stats;
+
+  // A certain lower bound on the optimal score so far (t² for sites, t for planes), or
+  // -infinity before any feasible candidate.
+  double incumbent() const { return best_.found ? best_.score.lo() : -INFINITY; }
+
+ private:
+  void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    ++stats.combinations;
+    // Parallel halfspace surfaces (a slab's two sides) never meet in one point: exact on
+    // the doubles, and cheaper than letting the intervals fail on it.
+    for (std::size_t a = 0; a < M.size(); ++a)
+      for (std::size_t b = 0; b < a; ++b)
+        if (parallel_planes(M[a], M[b])) {
+          ++stats.degenerate;
+          ++stats.decided_in_double;
+          return;
+        }
+    if (!opt_.exact_only && try_intervals(K, M, signs)) {
+      ++stats.decided_in_double;
+      return;
+    }
+    ++stats.escalated;
+    exact_combination(K, M, signs);
+  }
+
+  bool parallel_planes(int a, int b) const {
+    const Primitive& p = pr_.primitives()[static_cast<std::size_t>(a)];
+    const Primitive& q = pr_.primitives()[static_cast<std::size_t>(b)];
+    if (p.kind != Primitive::Kind::Halfspace || q.kind != Primitive::Kind::Halfspace) return false;
+    const bool same = p.v == q.v;
+    const bool opposite = p.v[0] == -q.v[0] && p.v[1] == -q.v[1] && p.v[2] == -q.v[2];
+    return same || opposite;
+  }
+
+  // The score maximised: t² = |x - p_0|² for sites, t = s_0 (w_0 n_0.x - w_0 d_0) for planes.
+  DI score_interval(const V3<DI>& x, const std::vector<int>& K, unsigned signs) const {
+    const auto I = static_cast<std::size_t>(K[0]);
+    if (din_.planes) return side(signs, 0, dot(din_.N[I], x) - din_.Nd[I]);
+    return dot(sub(x, din_.P[I]), sub(x, din_.P[I]));
+  }
+  std::pair<Rational, Rational> score_exact(const Exact& x, const std::vector<int>& K, unsigned signs) const {
+    const auto I = static_cast<std::size_t>(K[0]);
+    if (qin_.planes) {
+      const Rational s = side(signs, 0, Rational(1));
+      return quadratic_at(x, 0, {s * qin_.N[I][0], s * qin_.N[I][1], s * qin_.N[I][2]}, -s * qin_.Nd[I]);
+    }
+    const V3<Rational>& p0 = qin_.P[I];
+    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[I]);
+  }
+
+  // Whether the active functions are the minimum at x (score = their common value).
+  Sgn minimal_interval(const V3<DI>& x, const std::vector<int>& K, const DI& score) const {
+    auto in_K = [&](std::size_t i) { return std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end(); };
+    if (!din_.planes) {
+      for (std::size_t i = 0; i < din_.P.size(); ++i) {
+        if (in_K(i)) continue;
+        const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - score);
+        if (sg != Sgn::Pos) return sg == Sgn::Neg ? Sgn::Neg : Sgn::Unknown;
+      }
+      return Sgn::Pos;
+    }
+    const Sgn st = sgn(score);  // the chosen sides must be the actual ones
+    if (st != Sgn::Pos) return st == Sgn::Neg ? Sgn::Neg : Sgn::Unknown;
+    for (std::size_t j = 0; j < din_.N.size(); ++j) {
+      if (in_K(j)) continue;
+      const DI a = dot(din_.N[j], x) - din_.Nd[j];  // w_j |a| >= t iff a - t >= 0 or -a - t >= 0
+      const Sgn up = sgn(a - score), down = sgn(-a - score);
+      if (up == Sgn::Pos || down == Sgn::Pos) continue;
+      if (up == Sgn::Neg && down == Sgn::Neg) return Sgn::Neg;
+      return Sgn::Unknown;
+    }
+    return Sgn::Pos;
+  }
+  bool minimal_exact(const Exact& x, const std::vector<int>& K, const std::pair<Rational, Rational>& score) const {
+    const auto& [su, sv] = score;
+    if (!qin_.planes) {
+      const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(K[0])];
+      for (std::size_t i = 0; i < qin_.P.size(); ++i) {
+        const V3<Rational> beta = {2 * (p0[0] - qin_.P[i][0]), 2 * (p0[1] - qin_.P[i][1]), 2 * (p0[2] - qin_.P[i][2])};
+        const auto [u, v] = quadratic_at(x, 0, beta, qin_.P2[i] - qin_.P2[static_cast<std::size_t>(K[0])]);
+        if (sign_with_root(u, v, x.D) < 0) return false;
+      }
+      return true;
+    }
+    if (sign_with_root(su, sv, x.D) < 0) return false;
+    for (std::size_t j = 0; j < qin_.N.size(); ++j) {
+      const auto [au, av] = quadratic_at(x, 0, qin_.N[j], -qin_.Nd[j]);
+      if (sign_with_root(au - su, av - sv, x.D) < 0 && sign_with_root(-au - su, -av - sv, x.D) < 0) return false;
+    }
+    return true;
+  }
+
+  struct Best {
+    bool found = false;
+    std::vector<int> K, M;
+    unsigned signs = 0;
+    int branch = 0;
+    DI score;
+    std::optional<Exact> exact;
+    bool tie = false;
+  };
+
+  // All decisions in double intervals; false when any is unknown.
+  bool try_intervals(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    const Solved<DI> s = solve_linear(din_, K, M, bound_, signs);
+    if (s.kind == Solved<DI>::Unknown) return false;
+    if (s.kind == Solved<DI>::Degenerate) {
+      ++stats.degenerate;
+      return true;
+    }
+    const auto cands = interval_candidates(s, din_);
+    if (!cands) return false;
+    // Decide everything first, then commit, so an escalation never double counts.
+    struct Decided {
+      int branch;
+      DI score;
+    };
+    std::vector<Decided> keep;
+    for (std::size_t b = 0; b < cands->size(); ++b) {
+      const V3<DI>& x = (*cands)[b];
+      // Minimality first: most candidates are nearer some other function, a cheap rejection.
+      const DI score = score_interval(x, K, signs);
+      const Sgn minimal = minimal_interval(x, K, score);
+      if (minimal == Sgn::Unknown) return false;
+      if (minimal == Sgn::Neg) continue;
+      signs_.assign(din_.C.size(), 0);
+      for (std::size_t j = 0; j < din_.C.size(); ++j) {
+        if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
+        const DI g = din_.ball[j] ? dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
+                                  : dot(din_.C[j], x) - din_.Cterm[j];
+        const Sgn sg = sgn(g);
+        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
+        signs_[j] = as_int(sg);
+      }
+      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), score});
+    }
+    auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
+    for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
+      if (best_.found && overlap(keep[i].score, best_.score)) return false;
+      for (std::size_t j = 0; j < i; ++j)
+        if (overlap(keep[i].score, keep[j].score)) return false;
+    }
+    stats.candidates += cands->size();
+    for (const Decided& d : keep) {
+      ++stats.feasible;
+      if (!best_.found || d.score.lo() > best_.score.hi()) set_best(K, M, signs, d.branch, d.score, std::nullopt);
+    }
+    return true;
+  }
+
+  void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    const Solved<Rational> s = solve_linear(qin_, K, M, bound_, signs);
+    if (s.kind != Solved<Rational>::Point && s.kind != Solved<Rational>::Line) {
+      ++stats.degenerate;
+      return;
+    }
+    const std::vector<Exact> cands = exact_candidates(s, qin_);
+    for (std::size_t b = 0; b < cands.size(); ++b) {
+      ++stats.candidates;
+      const Exact& x = cands[b];
+      std::vector<int> primitive_signs(qin_.C.size());
+      for (std::size_t j = 0; j < qin_.C.size(); ++j) {
+        Rational alpha = 0, gamma;
+        V3<Rational> beta;
+        if (qin_.ball[j]) {
+          alpha = 1;
+          beta = {-2 * qin_.C[j][0], -2 * qin_.C[j][1], -2 * qin_.C[j][2]};
+          gamma = qin_.Cterm[j];
+        } else {
+          beta = qin_.C[j];
+          gamma = -qin_.Cterm[j];
+        }
+        const auto [u, v] = quadratic_at(x, alpha, beta, gamma);
+        primitive_signs[j] = sign_with_root(u, v, x.D);
+      }
+      if (!pr_.contains(primitive_signs)) continue;
+      const auto score = score_exact(x, K, signs);
+      if (!minimal_exact(x, K, score)) continue;
+      ++stats.feasible;
+      const auto& [tu, tv] = score;
+      const MpfrInterval sm = MpfrInterval(tu, 128) + MpfrInterval(tv, 128) * sqrt(MpfrInterval(x.D, 128));
+      const DI score_i(sm.lo_double(), sm.hi_double());
+      if (!best_.found) {
+        set_best(K, M, signs, static_cast<int>(b), score_i, x);
+        continue;
+      }
+      int cmp;
+      if (score_i.lo() > best_.score.hi()) cmp = 1;
+      else if (score_i.hi() < best_.score.lo()) cmp = -1;
+      else {
+        ++stats.exact_comparisons;
+        const auto [bu, bv] = score_exact(best_exact(), best_.K, best_.signs);
+        cmp = sign_two_roots(tu - bu, tv, x.D, -bv, best_exact().D);
+      }
+      if (cmp > 0) {
+        set_best(K, M, signs, static_cast<int>(b), score_i, x);
+      } else if (cmp == 0) {
+        const Exact& y = best_exact();
+        bool same = true;
+        for (std::size_t k = 0; k < 3 && same; ++k) same = sign_two_roots(x.X[k] - y.X[k], x.Y[k], x.D, -y.Y[k], y.D) == 0;
+        if (!same) best_.tie = true;  // the first combination keeps the optimum
+      }
+    }
+  }
+
+  void set_best(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int branch, DI score,
+                std::optional<Exact> e) {
+    best_.found = true;
+    best_.K = K;
+    best_.M = M;
+    best_.signs = signs;
+    best_.branch = branch;
+    best_.score = score;
+    best_.exact = std::move(e);
+    best_.tie = false;
+  }
+
+  const Exact& best_exact() {
+    if (!best_.exact)
+      best_.exact = exact_candidates(solve_linear(qin_, best_.K, best_.M, bound_, best_.signs), qin_)
+          [static_cast<std::size_t>(best_.branch)];
+    return *best_.exact;
+  }
+
+  const Problem& pr_;
+  SolverOptions opt_;
+  Inputs<DI> din_;
+  Inputs<Rational> qin_;
+  Bound bound_;
+  Best best_;
+  std::vector<int> signs_;  // scratch
+};
+
+// Calls f(chosen) for chosen extended by every subset of items[from..] of at most
+// max_size elements, in lexicographic order, the empty extension first.
+template <class F>
+void for_each_subset(const std::vector<int>& items, std::size_t max_size, std::vector<int>& chosen, F&& f,
+                     std::size_t from = 0) {
+  f(chosen);
+  if (max_size == 0) return;
+  for (std::size_t i = from; i < items.size(); ++i) {
+    chosen.push_back(items[i]);
+    for_each_subset(items, max_size - 1, chosen, f, i + 1);
+    chosen.pop_back();
+  }
+}
+
+// Enumerates every active set: site_sets calls visit(K, surfaces) for each objective
+// set K with the surfaces that may be active with it.
+template <class SiteSets>
+SolverResult run(const Problem& problem, const SolverOptions& options, SiteSets&& site_sets) {
+  const auto start = std::chrono::steady_clock::now();
+  Enumerator e(problem, options, bounding_ball(problem, problem.root()));
+  std::vector<int> M;
+  site_sets(
+      [&](const std::vector<int>& K, const std::vector<int>& allowed) {
+        for_each_subset(allowed, 4 - K.size(), M, [&](const std::vector<int>& m) { e.consider(K, m); });
+      },
+      [&] { return e.incumbent(); });
+  SolverResult r = e.finish();
+  r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+inline std::size_t objective_count(const Problem& p) {
+  if (!p.sites().empty() && !p.weighted_planes().empty())
+    throw std::invalid_argument("a problem's objective is either distances to sites or weighted plane distances, not both");
+  return p.sites().size() + p.weighted_planes().size();
+}
+
+inline SolverResult trivial(const Problem& problem) {
+  SolverResult r;
+  r.status = objective_count(problem) == 0 ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;
+  return r;
+}
+
+
+}  // namespace snowglobe::solver::detail
