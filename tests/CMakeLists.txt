@@ -15,6 +15,20 @@ snowglobe_add_test(test_solver solver/test_number.cpp solver/test_root_isolation
   solver/test_problem_io.cpp)
 snowglobe_add_test(test_refine refine/test_quality.cpp)
 
+# Outside oracles for root isolation (issue 4): FLINT's real-root count and Arb's
+# certified complex roots, test-only, built when Debian's libflint-dev and
+# libflint-arb-dev are installed (.ci/install-deps installs them).
+find_path(ARB_INCLUDE_DIR arb_fmpz_poly.h)
+find_library(FLINT_LIBRARY flint)
+find_library(ARB_LIBRARY NAMES flint-arb arb)
+if(ARB_INCLUDE_DIR AND FLINT_LIBRARY AND ARB_LIBRARY)
+  snowglobe_add_test(test_solver_oracles solver/test_root_isolation_flint.cpp)
+  target_include_directories(test_solver_oracles PRIVATE ${ARB_INCLUDE_DIR})
+  target_link_libraries(test_solver_oracles PRIVATE ${ARB_LIBRARY} ${FLINT_LIBRARY})
+else()
+  message(STATUS "FLINT/Arb not found: the outside root-isolation oracles are not built")
+endif()
+
 # The command line, end to end: the main jobs on the bundled examples, and bad input
 # giving a message that names the line and a non-zero exit.
 if(TARGET snowglobe_cli)
