@@ -10,6 +10,9 @@
 // sign is known without expansions.
 #include <snowglobe/predicates/expansion.hpp>
 
+#include <cmath>
+#include <initializer_list>
+
 namespace snowglobe::predicates::detail {
 
 struct DD {
@@ -57,6 +60,16 @@ class DDEval {
   }
   bool exact_ = true;
 };
+
+// Whether every value is an integer of magnitude at most 2^9. For such differences every
+// product and partial sum in the stage-A evaluation of orient3d (degree 3) and insphere
+// (degree 5, at most 24 terms: below 24 * 2^45 < 2^53) is an integer below 2^53, hence
+// exact: the stage-A determinant is the exact value. Integer grids take this path.
+inline bool small_integers(std::initializer_list<double> values) noexcept {
+  bool ok = true;
+  for (double v : values) ok &= (std::fabs(v) <= 512.0) & (v == std::nearbyint(v));
+  return ok;
+}
 
 // The sign of a normalised double-double.
 inline Sign dd_sign(DD x) noexcept {

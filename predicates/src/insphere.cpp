@@ -114,6 +114,16 @@ Sign insphere_adapt(const double* a, const double* b, const double* c, const dou
                dezt = ex::two_diff_tail(d[2], e[2], dez);
   const bool exact_differences =
       all_zero({aext, aeyt, aezt, bext, beyt, bezt, cext, ceyt, cezt, dext, deyt, dezt});
+  // Exact small-integer differences (integer grids): the stage-A value is exact.
+  if (exact_differences && small_integers({aex, aey, aez, bex, bey, bez, cex, cey, cez, dex, dey, dez})) {
+    const double ab = aex * bey - bex * aey, bc = bex * cey - cex * bey, cd = cex * dey - dex * cey;
+    const double da = dex * aey - aex * dey, ac = aex * cey - cex * aey, bd = bex * dey - dex * bey;
+    const double abc = aez * bc - bez * ac + cez * ab, bcd = bez * cd - cez * bd + dez * bc;
+    const double cda = cez * da + dez * ac + aez * cd, dab = dez * ab + aez * bd + bez * da;
+    const double alift = aex * aex + aey * aey + aez * aez, blift = bex * bex + bey * bey + bez * bez;
+    const double clift = cex * cex + cey * cey + cez * cez, dlift = dex * dex + dey * dey + dez * dez;
+    return -sign_of((dlift * abc - clift * dab) + (blift * cda - alift * bcd));
+  }
 
   // Stage B': D(r) of the rounded differences r in double-double, plus the first-order
   // effect of the difference tails t, D(r + t) ~ D(r) + grad D(r) . t.

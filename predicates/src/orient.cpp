@@ -72,6 +72,7 @@ Sign orient3d_adapt(const double* a, const double* b, const double* c, const dou
   const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
   const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
   const double wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
+
   const double uxt = ex::two_diff_tail(b[0], a[0], ux), uyt = ex::two_diff_tail(b[1], a[1], uy),
                uzt = ex::two_diff_tail(b[2], a[2], uz);
   const double vxt = ex::two_diff_tail(c[0], a[0], vx), vyt = ex::two_diff_tail(c[1], a[1], vy),
@@ -80,6 +81,9 @@ Sign orient3d_adapt(const double* a, const double* b, const double* c, const dou
                wzt = ex::two_diff_tail(d[2], a[2], wz);
   const bool exact_differences = uxt == 0.0 && uyt == 0.0 && uzt == 0.0 && vxt == 0.0 &&
                                  vyt == 0.0 && vzt == 0.0 && wxt == 0.0 && wyt == 0.0 && wzt == 0.0;
+  // Exact small-integer differences (integer grids): the plain determinant is exact.
+  if (exact_differences && small_integers({ux, uy, uz, vx, vy, vz, wx, wy, wz}))
+    return sign_of(uz * (vx * wy - wx * vy) + vz * (wx * uy - ux * wy) + wz * (ux * vy - vx * uy));
 
   // Stage B': the determinant of the rounded differences in double-double plus the
   // first-order effect of their tails (Shewchuk's stage-C correction term).
