@@ -18,11 +18,6 @@ namespace {
 using Triple = std::array<VertexId, 3>;
 namespace sp = snowglobe::predicates;
 
-Triple sorted(Triple t) {
-  std::sort(t.begin(), t.end());
-  return t;
-}
-
 // (x, y, z) is (a, b, c) up to an even permutation: the same oriented triangle.
 bool same_orientation(const Triple& xyz, const Triple& abc) {
   for (int r = 0; r < 3; ++r)
@@ -150,21 +145,11 @@ void Delaunay::remove(VertexId v) {
   };
   auto to_global = [&](VertexId w) { return w == kGhost ? kGhost : link_vertices[w]; };
 
-  // Index the side triangulation's half-facets by vertex set.
-  std::vector<std::pair<Triple, HalfFacet>> index;
-  for (TetId t = 0; t < side.tet_capacity(); ++t) {
-    if (side.is_dead(t)) continue;
-    const VertexId* tv = side.vertices(t);
-    for (int f = 0; f < 4; ++f)
-      index.push_back({sorted({tv[kFacetVertex[f][0]], tv[kFacetVertex[f][1]], tv[kFacetVertex[f][2]]}),
-                       half_facet(t, f)});
-  }
-  std::sort(index.begin(), index.end());
-
   // Each link facet is a facet of the side triangulation; the side tet that sees it with
-  // the same orientation lies on v's side, inside the hole.
+  // the same orientation lies on v's side, inside the hole. Search the tets around the
+  // facet's first vertex.
   std::vector<HalfFacet> outer_of(4 * side.tet_capacity(), kNone);
-  std::vector<TetId> hole;
+  std::vector<TetId> hole, around;
   std::vector<std::uint8_t> in_hole(side.tet_capacity(), 0);
   auto fail = [&](const std::string& why) {
     return RemovalError("cannot remove vertex " + std::to_string(v) + ": " + why +
@@ -172,14 +157,16 @@ void Delaunay::remove(VertexId v) {
   };
   for (const LinkFacet& lf : link_facets) {
     const Triple local{to_local(lf.abc[0]), to_local(lf.abc[1]), to_local(lf.abc[2])};
-    const Triple key = sorted(local);
-    auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(key, HalfFacet{0}));
+    // A finite vertex to search around (a link facet has at most one ghost).
+    const VertexId pivot = local[0] != kGhost ? local[0] : local[1];
+    side.incident_tets(pivot, around);
     HalfFacet found = kNone;
-    for (; it != index.end() && it->first == key; ++it) {
-      const VertexId* tv = side.vertices(tet_of(it->second));
-      const int f = facet_of(it->second);
-      if (same_orientation({tv[kFacetVertex[f][0]], tv[kFacetVertex[f][1]], tv[kFacetVertex[f][2]]}, local))
-        found = it->second;
+    for (TetId t : around) {
+      const VertexId* tv = side.vertices(t);
+      for (int f = 0; f < 4 && found == kNone; ++f)
+        if (same_orientation({tv[kFacetVertex[f][0]], tv[kFacetVertex[f][1]], tv[kFacetVertex[f][2]]}, local))
+          found = half_facet(t, f);
+      if (found != kNone) break;
     }
     if (found == kNone || outer_of[found] != kNone) throw fail("a link facet is missing from the link triangulation");
     outer_of[found] = lf.outer;

@@ -68,6 +68,8 @@ std::vector<std::uint32_t> brio_order(std::span<const double> xyz, std::uint64_t
   const std::size_t n = xyz.size() / 3;
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
+  // A handful of points (a removal's link) gains nothing from sorting.
+  if (n <= 64) return order;
   std::mt19937_64 rng(seed);
   std::shuffle(order.begin(), order.end(), rng);
   const std::vector<std::uint64_t> keys = hilbert_keys(xyz);

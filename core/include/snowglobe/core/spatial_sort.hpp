@@ -15,7 +15,7 @@ std::vector<std::uint64_t> hilbert_keys(std::span<const double> xyz);
 
 // Indices 0..n-1 of the n = xyz.size() / 3 points in BRIO order: a seeded shuffle cut
 // into rounds of sizes ..., n/8, n/4, n/2 (the first at least min_round), each sorted by
-// Hilbert key. Deterministic for a given seed. O(n log n).
+// Hilbert key; the identity for n <= 64. Deterministic for a given seed. O(n log n).
 std::vector<std::uint32_t> brio_order(std::span<const double> xyz, std::uint64_t seed = 0x5eed,
                                       std::size_t min_round = 1000);
 
