@@ -3,6 +3,7 @@
 
 #include <queue>
 #include <set>
+#include <unordered_set>
 
 namespace snowglobe::solver {
 
@@ -49,16 +50,36 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     }
     return square_range(x[0], in.P[i][0]) + square_range(x[1], in.P[i][1]) + square_range(x[2], in.P[i][2]);
   };
+  std::vector<DI> radius2(np);  // balls: r² = |c|² - Cterm
+  for (std::size_t j = 0; j < np; ++j)
+    if (in.ball[j]) radius2[j] = dot(in.C[j], in.C[j]) - in.Cterm[j];
   auto primitive_sign = [&](std::size_t j, const V3<DI>& x) {
     const DI g = in.ball[j] ? square_range(x[0], in.C[j][0]) + square_range(x[1], in.C[j][1]) +
-                                  square_range(x[2], in.C[j][2]) - (dot(in.C[j], in.C[j]) - in.Cterm[j])
+                                  square_range(x[2], in.C[j][2]) - radius2[j]
                             : dot(in.C[j], x) - in.Cterm[j];
     return g.lo() > 0 ? 1 : (g.hi() < 0 ? -1 : 0);
   };
+  std::vector<DI> range(n);  // scratch: objective ranges over the current box
 
   // A lower bound on the optimum from feasible box centres (prunes, never answers).
   double point_bound = -INFINITY;
-  std::set<std::pair<std::vector<int>, std::vector<int>>> tried;
+  // Active sets already enumerated, packed: 4 + 4 indices of 16 bits (the problem sizes
+  // the solver sees are far below 65535; larger ones fall back to the tree set).
+  struct PackedHash {
+    std::size_t operator()(const std::pair<std::uint64_t, std::uint64_t>& k) const noexcept {
+      return std::hash<std::uint64_t>()(k.first * 0x9E3779B97F4A7C15ull ^ k.second);
+    }
+  };
+  std::unordered_set<std::pair<std::uint64_t, std::uint64_t>, PackedHash> tried_packed;
+  std::set<std::pair<std::vector<int>, std::vector<int>>> tried_wide;
+  const bool packable = n < 0xFFFF && np < 0xFFFF;
+  auto first_time = [&](const std::vector<int>& k, const std::vector<int>& m) {
+    if (!packable) return tried_wide.insert({k, m}).second;
+    std::uint64_t a = 0, b = 0;
+    for (int i : k) a = (a << 16) | static_cast<std::uint64_t>(i + 1);
+    for (int j : m) b = (b << 16) | static_cast<std::uint64_t>(j + 1);
+    return tried_packed.insert({a, b}).second;
+  };
   std::vector<int> K, M;
   std::priority_queue<Box> queue;
   {
@@ -85,11 +106,14 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     }
     if (problem.classify(box.signs) == Problem::Membership::Outside) continue;
     double ub = INFINITY;
-    for (int i : box.sites) ub = std::min(ub, objective_range(static_cast<std::size_t>(i), box.x).hi());
+    for (int i : box.sites) {
+      range[static_cast<std::size_t>(i)] = objective_range(static_cast<std::size_t>(i), box.x);
+      ub = std::min(ub, range[static_cast<std::size_t>(i)].hi());
+    }
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     still_sites.clear();
     for (int i : box.sites)
-      if (objective_range(static_cast<std::size_t>(i), box.x).lo() <= ub) still_sites.push_back(i);
+      if (range[static_cast<std::size_t>(i)].lo() <= ub) still_sites.push_back(i);
     // The centre, if certainly feasible, bounds the optimum from below.
     {
       const V3<DI> c{DI(0.5 * (box.x[0].lo() + box.x[0].hi())), DI(0.5 * (box.x[1].lo() + box.x[1].hi())),
@@ -113,7 +137,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
         if (k.empty()) return;
         for_each_subset(still_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
-          if (tried.insert({k, m}).second) e.consider(k, m);
+          if (first_time(k, m)) e.consider(k, m);
         });
       });
       continue;
