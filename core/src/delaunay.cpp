@@ -51,6 +51,7 @@ std::vector<VertexId> Delaunay::insert_range(std::span<const double> xyz) {
                                " points seen so far are " + kWhat[init_count_] +
                                " (a 3D triangulation needs four affinely independent points)");
   }
+  debug_check("insert_range");
   std::vector<VertexId> result(n);
   for (std::size_t i = 0; i < n; ++i) result[i] = first + static_cast<VertexId>(i);
   for (std::size_t d = dups_before; d < duplicates_.size(); ++d)
@@ -67,6 +68,7 @@ InsertResult Delaunay::insert(const double* p, VertexId hint) {
     return {v, true};
   }
   const VertexId r = insert_vertex(v, start_tet(hint));
+  debug_check("insert");
   return {r, r == v};
 }
 

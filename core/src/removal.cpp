@@ -125,6 +125,7 @@ void Delaunay::remove(VertexId v) {
 
   if (link_is_planar(link_vertices)) {
     remove_with_planar_link(v, ball, link_facets);
+    debug_check("remove");
     return;
   }
 
@@ -223,6 +224,7 @@ void Delaunay::remove(VertexId v) {
   --num_vertices_;
   ++stats_.removals;
   last_tet_ = slot[hole.front()];
+  debug_check("remove");
 }
 
 }  // namespace snowglobe::core

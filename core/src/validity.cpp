@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <sstream>
+#include <stdexcept>
 
 #include <snowglobe/predicates/orient.hpp>
 #include <snowglobe/predicates/perturbation.hpp>
@@ -135,6 +136,12 @@ ValidityReport check_validity(const Delaunay& dt, bool geometric, std::size_t ma
     }
   }
   return r;
+}
+
+void Delaunay::debug_check(const char* operation) const {
+  if (!debug_checks_ || dimension_ < 3) return;
+  const ValidityReport r = check_validity(*this);
+  if (!r.valid()) throw std::logic_error(std::string("snowglobe debug check after ") + operation + ": " + r.summary());
 }
 
 }  // namespace snowglobe::core

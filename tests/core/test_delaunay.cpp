@@ -367,3 +367,21 @@ TEST(Delaunay, RemovingAHullVertexWithAPlanarLink) {
   expect_valid(dt);
   EXPECT_EQ(dt.num_vertices(), 5u);
 }
+
+TEST(Delaunay, DebugModeAndPayloads) {
+  // In debug mode every operation is validated; payloads stay with their vertices.
+  st::Rng rng(st::test_seed(3006));
+  sc::Delaunay dt;
+  dt.set_debug_checks(true);
+  dt.insert_range(random_points(rng, 30));
+  for (sc::VertexId v = 0; v < 30; ++v) dt.set_payload(v, 1000 + v);
+  for (int i = 0; i < 60; ++i) {
+    const double p[3] = {rng.uniform(), rng.uniform(), rng.uniform()};
+    const sc::InsertResult r = dt.insert(p);
+    dt.set_payload(r.vertex, 7);
+    if (i % 3 == 0) dt.remove(static_cast<sc::VertexId>(i / 3));
+  }
+  for (sc::VertexId v = 20; v < 30; ++v) EXPECT_EQ(dt.payload(v), 1000 + v);
+  EXPECT_EQ(dt.payload(35), 7u);
+  EXPECT_EQ(dt.payload(10), 1010u) << "a removed vertex keeps its payload slot";
+}

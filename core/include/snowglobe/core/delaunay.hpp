@@ -136,6 +136,11 @@ class Delaunay : public TetMesh {
   }
 
   const KernelStats& stats() const noexcept { return stats_; }
+
+  // Debug mode: after every insertion and removal, run the full exact validity checker
+  // (validity.hpp) and throw std::logic_error with its report on the first failure.
+  // O(n) per operation: for tests and for hunting a bug, not for production runs.
+  void set_debug_checks(bool on) noexcept { debug_checks_ = on; }
   // Every duplicate seen so far, as (rejected vertex id, vertex at the same position).
   const std::vector<std::pair<VertexId, VertexId>>& duplicates() const noexcept { return duplicates_; }
 
@@ -170,6 +175,9 @@ class Delaunay : public TetMesh {
   void end_edge_pairing();
   void clear_marks() const;
 
+  void debug_check(const char* operation) const;
+
+  bool debug_checks_ = false;
   int dimension_ = -1;
   std::size_t num_vertices_ = 0;
   std::size_t num_ghost_ = 0;
