@@ -7,7 +7,8 @@
 // then stage D, the full exact expansion. insphere puts a stage B' in front of B: the
 // determinant of the rounded differences in double-double plus the first-order effect
 // of their roundoff, with a bound of order eps² (src/insphere.cpp derives it), which
-// decides nearly every input that is not exactly cospherical without expansions.
+// decides nearly every input that is not exactly cospherical without expansions, and
+// exact small-integer differences (grids) are recognised as already exact in stage A.
 // incircle goes from B straight to D, which costs time on inputs whose differences
 // round, never correctness. Exact for admissible coordinates (range.hpp).
 //

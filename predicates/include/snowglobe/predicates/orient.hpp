@@ -2,8 +2,9 @@
 // orient2d and orient3d: exact signs on double coordinates, after Shewchuk's adaptive
 // predicates (1997). Stage A is a floating-point evaluation with an a-priori error
 // bound (a semi-static bound from the coordinate extents first, then Shewchuk's
-// permanent-based bound); stages B-D (src/orient.cpp) refine with expansions only when
-// the sign is in doubt. Exact for admissible coordinates (range.hpp).
+// permanent-based bound); the adaptive stages (src/orient.cpp: an exact small-integer
+// path, double-double, then expansions) run only when the sign is in doubt. Exact for
+// admissible coordinates (range.hpp).
 //
 // Conventions (the whole library uses these):
 //   orient2d(a, b, c) > 0  iff a, b, c turn counterclockwise:  det[b-a; c-a] > 0.
