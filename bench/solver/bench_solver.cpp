@@ -58,7 +58,7 @@ void run(benchmark::State& state) {
   const int forbidden = smoke() ? 1 : static_cast<int>(state.range(1));
   std::vector<ss::Problem> problems;
   for (unsigned s = 0; s < 8; ++s) problems.push_back(make_instance(sites, forbidden, 1000 + s));
-  std::uint64_t combos = 0, in_double = 0, escalated = 0, solves = 0;
+  std::uint64_t combos = 0, in_double = 0, escalated = 0, solves = 0, boxes = 0;
   std::size_t i = 0;
   for (auto _ : state) {
     const ss::SolverResult r = Solve(problems[i++ % problems.size()], {});
@@ -66,10 +66,12 @@ void run(benchmark::State& state) {
     combos += r.stats.combinations;
     in_double += r.stats.decided_in_double;
     escalated += r.stats.escalated;
+    boxes += r.stats.boxes;
     ++solves;
   }
   state.counters["solves_per_s"] = benchmark::Counter(static_cast<double>(solves), benchmark::Counter::kIsRate);
   state.counters["combinations"] = static_cast<double>(combos) / static_cast<double>(solves);
+  state.counters["boxes"] = static_cast<double>(boxes) / static_cast<double>(solves);
   state.counters["in_double_pct"] = 100.0 * static_cast<double>(in_double) / static_cast<double>(std::max<std::uint64_t>(1, combos));
   state.counters["escalated_pct"] = 100.0 * static_cast<double>(escalated) / static_cast<double>(std::max<std::uint64_t>(1, combos));
 }
