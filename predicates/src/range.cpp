@@ -1,5 +1,4 @@
 #include <snowglobe/predicates/range.hpp>
-#include <snowglobe/predicates/stats.hpp>
 
 #include <cstdio>
 
@@ -24,11 +23,6 @@ CoordinateOutOfRange::CoordinateOutOfRange(double value, std::size_t point_index
 void validate_point(const double* p, std::size_t point_index) {
   for (int axis = 0; axis < 3; ++axis)
     if (!is_admissible(p[axis])) throw CoordinateOutOfRange(p[axis], point_index, axis);
-}
-
-PredicateStats& predicate_stats() noexcept {
-  thread_local PredicateStats stats;
-  return stats;
 }
 
 }  // namespace snowglobe::predicates
