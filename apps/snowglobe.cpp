@@ -62,7 +62,11 @@ int run_delaunay(const std::vector<std::string>& args) {
   const core::PointSet points = core::read_points(input);
   const auto t1 = clock::now();
   core::Delaunay dt;
-  dt.insert_range(points.xyz);
+  try {
+    dt.insert_range(points.xyz);
+  } catch (const core::DegenerateInputError& e) {
+    throw std::runtime_error(input + ": " + e.what());
+  }
   const auto t2 = clock::now();
   const double read_s = std::chrono::duration<double>(t1 - t0).count();
   const double tri_s = std::chrono::duration<double>(t2 - t1).count();

@@ -46,7 +46,8 @@ std::vector<VertexId> Delaunay::insert_range(std::span<const double> xyz) {
     }
   }
   if (dimension_ < 3) {
-    static const char* const kWhat[] = {"no", "coincident", "collinear", "coplanar"};
+    static const char* const kWhat[] = {"", "coincident", "collinear", "coplanar"};
+    if (pending_.empty()) throw DegenerateInputError("cannot triangulate: no points were given");
     throw DegenerateInputError("cannot triangulate: all " + std::to_string(pending_.size()) +
                                " points seen so far are " + kWhat[init_count_] +
                                " (a 3D triangulation needs four affinely independent points)");

@@ -175,7 +175,7 @@ TEST(Delaunay, DegenerateInputsGiveClearErrors) {
     }
     return "";
   };
-  EXPECT_NE(message({}).find("all 0 points"), std::string::npos) << message({});
+  EXPECT_NE(message({}).find("no points were given"), std::string::npos) << message({});
   EXPECT_NE(message({1, 2, 3, 1, 2, 3, 1, 2, 3}).find("coincident"), std::string::npos);
   EXPECT_NE(message({0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4}).find("collinear"), std::string::npos);
   std::vector<double> plane;
