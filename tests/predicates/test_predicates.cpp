@@ -192,6 +192,12 @@ TEST(Predicates, MixedMagnitudesReachTheExactStage) {
       for (int k = 0; k < 3; ++k) x[k] = x[k] * 0.75 + off[k];
     }
     check_all(ch, q);
+    // Five points on one plane z = const with mixed-magnitude x, y: exactly degenerate,
+    // yet the differences round, so only the exact stage can decide.
+    const double z = coord();
+    std::array<P, 5> flat;
+    for (P& x : flat) x = {coord(), coord(), z};
+    check_all(ch, flat);
   }
   ch.report("mixed");
   EXPECT_EQ(ch.failures, 0) << ch.first_failure;
