@@ -89,8 +89,8 @@ Sign orient3d_adapt(const double* a, const double* b, const double* c, const dou
   // first-order effect of their tails (Shewchuk's stage-C correction term).
   // Bound (our derivation, for this evaluation order, in units of eps² permanent):
   // double-double 2x2 minors 4, times z 7, two sums 15; the correction in double has
-  // depth 5 and magnitude <= 3 eps permanent, so rounds by <= 15; neglected orders
-  // ((1 + eps)^3 - 1 - 3 eps) < 3.01; combining <= 4, plus eps |det|. 64 covers 37.
+  // depth 7 and magnitude <= 3 eps permanent, so rounds by <= 21; neglected orders
+  // ((1 + eps)^3 - 1 - 3 eps) < 3.01; combining <= 4, plus eps |det|. 64 covers 43.
   {
     DDEval dd;
     const DD m1 = dd.sub(dd.product(vx, wy), dd.product(wx, vy));
