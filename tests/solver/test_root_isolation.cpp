@@ -7,6 +7,7 @@
 
 #include <snowglobe/solver/root_isolation.hpp>
 
+#include "support/polynomials.hpp"
 #include "support/random.hpp"
 #include "support/sturm.hpp"
 
@@ -98,12 +99,7 @@ TEST(RootIsolation, MignottePolynomialsWithClusteredRoots) {
   // x^n - 2 (a x - 1)^2 has two roots within about a^-(n+2)/2 of 1/a.
   for (int n = 3; n <= 16; ++n) {
     for (long a : {10L, 100L, 1000L}) {
-      std::vector<ss::Integer> c(static_cast<std::size_t>(n) + 1, 0);
-      c[static_cast<std::size_t>(n)] = 1;
-      c[2] -= 2 * a * a;
-      c[1] += 4 * a;
-      c[0] -= 2;
-      const ss::UPoly p(c);
+      const ss::UPoly p = st::mignotte(n, a);
       const auto iso = ss::isolate_real_roots(p);
       check_isolation(p, iso);
       int near = 0;

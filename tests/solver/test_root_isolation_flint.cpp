@@ -8,6 +8,7 @@
 
 #include <snowglobe/solver/root_isolation.hpp>
 
+#include "support/polynomials.hpp"
 #include "support/random.hpp"
 
 namespace ss = snowglobe::solver;
@@ -106,11 +107,7 @@ TEST(RootIsolationOracles, RandomPolynomialsAgreeWithFlintAndArb) {
 TEST(RootIsolationOracles, MignottePolynomialsAgreeWithFlintAndArb) {
   for (int n = 3; n <= 16; ++n)
     for (long a : {10L, 100L, 1000L}) {
-      std::vector<ss::Integer> c(static_cast<std::size_t>(n) + 1, 0);
-      c[static_cast<std::size_t>(n)] = 1;
-      c[2] -= 2 * a * a;
-      c[1] += 4 * a;
-      c[0] -= 2;
-      check(ss::UPoly(c), "mignotte");
+      const ss::UPoly mig = st::mignotte(n, a);
+      check(mig, "mignotte");
     }
 }
