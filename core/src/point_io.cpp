@@ -113,6 +113,39 @@ PointSet read_points(const std::string& path) {
       throw ParseError(path, lineno, "file ends after " + std::to_string(ps.size()) + " of " + std::to_string(count) + " points");
     return ps;
   }
+  if (ends_with(path, ".off")) {
+    // OFF: "OFF", then "<#vertices> <#faces> <#edges>", then the vertices (faces ignored:
+    // the point set is what is triangulated here).
+    long count = -1;
+    bool magic = false;
+    while (std::getline(in, text)) {
+      ++lineno;
+      auto tok = tokens(text);
+      if (tok.empty()) continue;
+      if (!magic) {
+        if (tok[0] != "OFF") throw ParseError(path, lineno, "expected the 'OFF' header");
+        magic = true;
+        tok.erase(tok.begin());
+        if (tok.empty()) continue;
+      }
+      if (count < 0) {
+        if (tok.size() < 2) throw ParseError(path, lineno, "expected '<#vertices> <#faces> [<#edges>]'");
+        count = parse_long(tok[0], path, lineno);
+        if (count < 0) throw ParseError(path, lineno, "negative vertex count");
+        if (count == 0) break;
+        continue;
+      }
+      if (tok.size() != 3) throw ParseError(path, lineno, "expected a vertex 'x y z', found " + std::to_string(tok.size()) + " fields");
+      const double p[3] = {parse_double(tok[0], path, lineno), parse_double(tok[1], path, lineno),
+                           parse_double(tok[2], path, lineno)};
+      add_point(ps, p, path, lineno);
+      if (static_cast<long>(ps.size()) == count) break;
+    }
+    if (count < 0) throw ParseError(path, lineno, "missing OFF header");
+    if (static_cast<long>(ps.size()) != count)
+      throw ParseError(path, lineno, "file ends after " + std::to_string(ps.size()) + " of " + std::to_string(count) + " vertices");
+    return ps;
+  }
   while (std::getline(in, text)) {
     ++lineno;
     const auto tok = tokens(text);

@@ -43,6 +43,14 @@ TEST(PointIo, ReadsXyzAndNode) {
   EXPECT_EQ(zero.xyz[3], 4.0);
 }
 
+TEST(PointIo, ReadsOffVertices) {
+  const auto off = sc::read_points(temp_file("a.off", "OFF\n4 4 0\n\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n"));
+  EXPECT_EQ(off.size(), 4u);
+  EXPECT_EQ(off.xyz[11], 1.0);
+  EXPECT_NE(parse_error(temp_file("b.off", "OFX\n")).find(":1: expected the 'OFF' header"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("c.off", "OFF\n3 1 0\n0 0 0\n1 1\n")).find(":4: expected a vertex"), std::string::npos);
+}
+
 TEST(PointIo, ParseErrorsNameFileAndLine) {
   const std::string bad_number = temp_file("c.xyz", "0 0 0\n1 x 0\n");
   EXPECT_NE(parse_error(bad_number).find(bad_number + ":2: 'x' is not a number"), std::string::npos)

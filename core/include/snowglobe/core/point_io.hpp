@@ -4,7 +4,7 @@
 // Input: plain text .xyz (one "x y z" per line; blank lines and '#' comments ignored;
 // extra columns are an error) and TetGen .node ("<#points> <dim=3> <#attributes>
 // <#markers 0|1>", then "<index> x y z [attributes] [marker]", indices consecutive from
-// 0 or 1). Output: TetGen .node/.ele as the TetGen manual documents them, 1-based,
+// 0 or 1), and the vertices of an OFF file (faces ignored). Output: TetGen .node/.ele as the TetGen manual documents them, 1-based,
 // tets positively oriented (right-handed, as TetGen writes them). Files are written to
 // a temporary name and renamed, so a failed write never leaves a partial file.
 
@@ -41,7 +41,7 @@ struct PointSet {
   std::size_t size() const noexcept { return xyz.size() / 3; }
 };
 
-// Reads .xyz or .node (by extension; anything else is read as .xyz). Every coordinate
+// Reads .xyz, .node or .off (by extension; anything else is read as .xyz). Every coordinate
 // is checked admissible for the exact predicates (else ParseError naming the line).
 PointSet read_points(const std::string& path);
 
