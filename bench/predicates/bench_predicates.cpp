@@ -78,27 +78,22 @@ void report(benchmark::State& state) {
   sp::reset_predicate_stats();
 }
 
-template <class F>
-void run_orient(benchmark::State& state, F f) {
-  const auto& p = points(static_cast<int>(state.range(0)));
-  sp::reset_predicate_stats();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const P* q = &p[5 * i];
-    benchmark::DoNotOptimize(f(q[0].data(), q[1].data(), q[2].data(), q[3].data()));
-    i = (i + 1) % kSets;
-  }
-  report(state);
+// Calls f on the first N points of q (N = 4: orient3d, 5: insphere).
+template <std::size_t N, class F>
+sp::Sign call(F f, const P* q) {
+  if constexpr (N == 4) return f(q[0].data(), q[1].data(), q[2].data(), q[3].data());
+  else return f(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data());
 }
 
-template <class F>
-void run_insphere(benchmark::State& state, F f) {
-  const auto& p = points(static_cast<int>(state.range(0)) == 0 ? 0 : 2);
+// Independent calls over a point family (range(0): 0 random, 1 near-degenerate).
+template <std::size_t N, class F>
+void run(benchmark::State& state, F f) {
+  const bool degenerate = state.range(0) != 0;
+  const auto& p = points(degenerate ? (N == 4 ? 1 : 2) : 0);
   sp::reset_predicate_stats();
   std::size_t i = 0;
   for (auto _ : state) {
-    const P* q = &p[5 * i];
-    benchmark::DoNotOptimize(f(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data()));
+    benchmark::DoNotOptimize(call<N>(f, &p[5 * i]));
     i = (i + 1) % kSets;
   }
   report(state);
@@ -106,43 +101,29 @@ void run_insphere(benchmark::State& state, F f) {
 
 // A dependent chain, as in a point-location walk: which input comes next depends on
 // the previous sign, so calls cannot overlap and latency, not throughput, is measured.
-template <class F>
-void run_orient_chain(benchmark::State& state, F f) {
+template <std::size_t N, class F>
+void run_chain(benchmark::State& state, F f) {
   const auto& p = points(0);
   sp::reset_predicate_stats();
   std::size_t i = 0;
   for (auto _ : state) {
-    const P* q = &p[5 * i];
-    const sp::Sign s = f(q[0].data(), q[1].data(), q[2].data(), q[3].data());
-    i = (i * 5 + 1 + (s == sp::Sign::Positive)) % kSets;
-    benchmark::DoNotOptimize(i);
-  }
-  report(state);
-}
-template <class F>
-void run_insphere_chain(benchmark::State& state, F f) {
-  const auto& p = points(0);
-  sp::reset_predicate_stats();
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const P* q = &p[5 * i];
-    const sp::Sign s = f(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data());
+    const sp::Sign s = call<N>(f, &p[5 * i]);
     i = (i * 5 + 1 + (s == sp::Sign::Positive)) % kSets;
     benchmark::DoNotOptimize(i);
   }
   report(state);
 }
 
-void orient3d_naive(benchmark::State& s) { run_orient(s, sp::naive::orient3d); }
-void orient3d_naive_chain(benchmark::State& s) { run_orient_chain(s, sp::naive::orient3d); }
-void orient3d_filtered_chain(benchmark::State& s) { run_orient_chain(s, sp::orient3d); }
-void insphere_naive_chain(benchmark::State& s) { run_insphere_chain(s, sp::naive::insphere); }
-void insphere_filtered_chain(benchmark::State& s) { run_insphere_chain(s, sp::insphere); }
-void orient3d_filtered(benchmark::State& s) { run_orient(s, sp::orient3d); }
-void orient3d_gmp(benchmark::State& s) { run_orient(s, st::oracle_orient3d); }
-void insphere_naive(benchmark::State& s) { run_insphere(s, sp::naive::insphere); }
-void insphere_filtered(benchmark::State& s) { run_insphere(s, sp::insphere); }
-void insphere_gmp(benchmark::State& s) { run_insphere(s, st::oracle_insphere); }
+void orient3d_naive(benchmark::State& s) { run<4>(s, sp::naive::orient3d); }
+void orient3d_naive_chain(benchmark::State& s) { run_chain<4>(s, sp::naive::orient3d); }
+void orient3d_filtered_chain(benchmark::State& s) { run_chain<4>(s, sp::orient3d); }
+void insphere_naive_chain(benchmark::State& s) { run_chain<5>(s, sp::naive::insphere); }
+void insphere_filtered_chain(benchmark::State& s) { run_chain<5>(s, sp::insphere); }
+void orient3d_filtered(benchmark::State& s) { run<4>(s, sp::orient3d); }
+void orient3d_gmp(benchmark::State& s) { run<4>(s, st::oracle_orient3d); }
+void insphere_naive(benchmark::State& s) { run<5>(s, sp::naive::insphere); }
+void insphere_filtered(benchmark::State& s) { run<5>(s, sp::insphere); }
+void insphere_gmp(benchmark::State& s) { run<5>(s, st::oracle_insphere); }
 
 }  // namespace
 

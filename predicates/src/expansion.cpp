@@ -46,32 +46,22 @@ int sum(int elen, const double* e, int flen, const double* f, double* h) noexcep
     i += take_e;
     j += !take_e;
   }
-  while (i < elen && j < flen) {
-    const double a = e[i], b = f[j];
-    const bool take_e = std::fabs(a) < std::fabs(b);
-    const double g = take_e ? a : b;
-    i += take_e;
-    j += !take_e;
+  auto absorb = [&](double g) {  // Two-Sum g into q, keeping a nonzero roundoff
     double qn, hh;
     two_sum(q, g, qn, hh);
     h[out] = hh;
     out += hh != 0.0;
     q = qn;
+  };
+  while (i < elen && j < flen) {
+    const double a = e[i], b = f[j];
+    const bool take_e = std::fabs(a) < std::fabs(b);
+    i += take_e;
+    j += !take_e;
+    absorb(take_e ? a : b);
   }
-  for (; i < elen; ++i) {
-    double qn, hh;
-    two_sum(q, e[i], qn, hh);
-    h[out] = hh;
-    out += hh != 0.0;
-    q = qn;
-  }
-  for (; j < flen; ++j) {
-    double qn, hh;
-    two_sum(q, f[j], qn, hh);
-    h[out] = hh;
-    out += hh != 0.0;
-    q = qn;
-  }
+  for (; i < elen; ++i) absorb(e[i]);
+  for (; j < flen; ++j) absorb(f[j]);
   h[out] = q;
   return out + (q != 0.0);
 }
