@@ -1,6 +1,7 @@
 // The snowglobe command-line tool: parse, call the library, report. Every failure is a
 // message naming the offending file, line or vertex, and a non-zero exit status.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -11,6 +12,7 @@
 #include <snowglobe/core/point_io.hpp>
 #include <snowglobe/core/validity.hpp>
 #include <snowglobe/predicates/range.hpp>
+#include <snowglobe/refine/refiner.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
 #include <snowglobe/solver/problem_io.hpp>
 
@@ -144,6 +146,125 @@ int run_solve(const std::vector<std::string>& args) {
   return 0;
 }
 
+double parse_number(const std::string& option, const std::string& text) {
+  std::size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(x)) throw UsageError(option + " needs a number, not '" + text + "'");
+  return x;
+}
+
+int run_mesh(const std::vector<std::string>& args) {
+  namespace rf = snowglobe::refine;
+  std::string input, output, log_path;
+  bool check = false;
+  rf::RefineParams params;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "-o") output = value();
+    else if (a == "--strategy") {
+      try {
+        params.strategy = rf::parse_strategy(value());
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+      }
+    } else if (a == "--rho") params.rho_bar = parse_number(a, value());
+    else if (a == "--sigma") params.sigma_bar = parse_number(a, value());
+    else if (a == "--gamma") params.gamma = parse_number(a, value());
+    else if (a == "--max-volume") params.max_volume = parse_number(a, value());
+    else if (a == "--max-steiner") {
+      const double n = parse_number(a, value());
+      if (!(n >= 0)) throw UsageError("--max-steiner needs a count >= 0");
+      params.max_steiner = static_cast<std::size_t>(n);
+    } else if (a == "--seed") params.seed = static_cast<std::uint64_t>(parse_number(a, value()));
+    else if (a == "--no-torus") params.torus_fallback = false;
+    else if (a == "--log") log_path = value();
+    else if (a == "--check") check = true;
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "'");
+    else if (input.empty()) input = a;
+    else throw UsageError("unexpected argument '" + a + "'");
+  }
+  if (input.empty()) throw UsageError("mesh needs a point file");
+  const core::PointSet points = core::read_points(input);
+  core::Delaunay dt;
+  try {
+    dt.insert_range(points.xyz);
+  } catch (const core::DegenerateInputError& e) {
+    throw std::runtime_error(input + ": " + e.what());
+  }
+  rf::EventLog log;
+  rf::RefineResult r;
+  try {
+    r = rf::refine(dt, params, log_path.empty() ? nullptr : &log);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const rf::RefineStats& st = r.stats;
+  const rf::FinalQuality& q = r.quality;
+  std::printf("input       %s: %zu points, convex hull domain\n", input.c_str(), points.size());
+  std::printf("strategy    %s, rho_bar %g, sigma_bar %g, gamma %g\n", rf::strategy_name(params.strategy),
+              params.rho_bar, params.sigma_bar, params.gamma);
+  std::printf("steiner     %llu in %.3f s (%.0f vertices/s)\n", static_cast<unsigned long long>(st.steiner), st.seconds,
+              st.seconds > 0 ? static_cast<double>(st.steiner) / st.seconds : 0.0);
+  std::printf("branches   ");
+  for (int b = 0; b < rf::kBranchCount; ++b)
+    if (st.by_branch[b]) std::printf(" %s %llu", rf::branch_name(static_cast<rf::Branch>(b)), static_cast<unsigned long long>(st.by_branch[b]));
+  std::printf("\n");
+  std::printf("engine      %llu tets processed, %llu stale, rejected %llu outside / %llu encroaching, "
+              "%llu boundary splits refused, %llu tets given up\n",
+              static_cast<unsigned long long>(st.tets_processed), static_cast<unsigned long long>(st.stale_entries),
+              static_cast<unsigned long long>(st.rejected_outside), static_cast<unsigned long long>(st.rejected_encroaching),
+              static_cast<unsigned long long>(st.boundary_splits_refused), static_cast<unsigned long long>(st.unfixable));
+  if (st.solves)
+    std::printf("snow globe  %llu built, %llu torus fallbacks, %llu sigma relaxations, %llu optimizer failures; "
+                "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated, %.3f s\n",
+                static_cast<unsigned long long>(st.snow_globes_built), static_cast<unsigned long long>(st.torus_fallbacks),
+                static_cast<unsigned long long>(st.sigma_relaxations), static_cast<unsigned long long>(st.optimizer_failed),
+                static_cast<unsigned long long>(st.solves), static_cast<double>(st.solver_sites) / static_cast<double>(st.solves),
+                static_cast<double>(st.solver_forbidden) / static_cast<double>(st.solves),
+                static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
+                st.solver_seconds);
+  std::printf("mesh        %zu vertices, %zu tets\n", q.vertices, q.tets);
+  std::printf("quality     dihedral [%.2f, %.2f] deg, max rho %.4f, min sigma %.5f (normalised %.4f)\n",
+              q.min_dihedral_deg, q.max_dihedral_deg, q.max_rho, q.min_sigma, q.min_sigma_normalized);
+  std::printf("bounds      %s: %zu tets with rho >= %g, %zu with sigma < %g\n",
+              r.budget_exhausted ? "budget exhausted" : (q.poor_rho == 0 ? "met" : "NOT met"), q.poor_rho,
+              params.rho_bar, q.slivers, params.sigma_bar);
+  std::printf("dihedrals  ");
+  for (std::size_t b = 0; b < q.dihedral_deg.counts.size(); ++b)
+    if (q.dihedral_deg.counts[b]) std::printf(" [%zu,%zu):%llu", 5 * b, 5 * b + 5, static_cast<unsigned long long>(q.dihedral_deg.counts[b]));
+  std::printf("\n");
+  if (check) {
+    const core::ValidityReport report = core::check_validity(dt);
+    std::printf("check       %s\n", report.summary().c_str());
+    if (!report.valid()) return 3;
+  }
+  if (!log_path.empty()) {
+    std::string text = "vertex,branch,key,x,y,z,nearest,min_pushed_key\n";
+    char line[512];
+    for (const rf::InsertionEvent& e : log) {
+      std::snprintf(line, sizeof line, "%u,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", e.vertex, rf::branch_name(e.branch),
+                    e.key, e.point[0], e.point[1], e.point[2], e.nearest, e.min_pushed_key);
+      text += line;
+    }
+    core::write_file_atomically(log_path, text);
+    std::printf("wrote       %s (%zu events)\n", log_path.c_str(), log.size());
+  }
+  if (!output.empty()) {
+    core::write_tetgen(dt, output);
+    std::printf("wrote       %s.node, %s.ele\n", output.c_str(), output.c_str());
+  }
+  return r.budget_exhausted ? 5 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -157,6 +278,7 @@ int main(int argc, char** argv) {
     args.erase(args.begin());
     if (command == "delaunay") return run_delaunay(args);
     if (command == "solve") return run_solve(args);
+    if (command == "mesh") return run_mesh(args);
     throw UsageError("unknown command '" + command + "'");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "snowglobe: %s\n\n%s", e.what(), kUsage);

@@ -137,6 +137,11 @@ class Delaunay : public TetMesh {
 
   const KernelStats& stats() const noexcept { return stats_; }
 
+  // The tets (ghost tets included) created by the last insert() that inserted a vertex
+  // into a 3D triangulation — the star of the new vertex, which refine/ re-examines.
+  // Unspecified after any other operation.
+  const std::vector<TetId>& last_new_tets() const noexcept { return new_tets_; }
+
   // Debug mode: after every insertion and removal, run the full exact validity checker
   // (validity.hpp) and throw std::logic_error with its report on the first failure.
   // O(n) per operation: for tests and for hunting a bug, not for production runs.

@@ -1,0 +1,154 @@
+#pragma once
+// Delaunay refinement of a convex domain (the convex hull of the input points) on the
+// Bowyer–Watson kernel, with every Steiner strategy behind one interface
+// (strategy.hpp) so that they are compared on the same engine (DESIGN.md section 3).
+//
+// The loop: encroached boundary elements first (subsegments, then subfacets), then the
+// poor tet with the shortest shortest edge. A poor tet's Steiner point comes from the
+// strategy; if it lies outside the domain or inside the diametral ball of a subsegment
+// or subfacet, it is rejected and the encroached elements are split instead (Ruppert,
+// Shewchuk): subsegments at their midpoints, subfacets at their circumcentres (or, when
+// that circumcentre encroaches a subsegment, the subsegment). So every vertex stays in
+// the domain.
+//
+// The boundary is the current convex hull, read off the mesh with exact predicates: a
+// subfacet is a hull triangle, a subsegment a hull edge whose two hull triangles are not
+// coplanar. That stays true only if every boundary Steiner point lies exactly on its
+// facet or segment, so boundary points are snapped to a nearby double exactly on it
+// (always possible on axis-parallel facets, usually on others); when no such double is
+// found nearby the split is refused and counted (RefineStats::boundary_splits_refused)
+// and the poor tets near it may remain.
+//
+// The paper's guarantees are not relied on: an insertion budget (max_steiner) stops the
+// loop, and RefineResult says whether the mesh met the bounds.
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <snowglobe/core/delaunay.hpp>
+
+namespace snowglobe::refine {
+
+enum class StrategyKind : std::uint8_t {
+  Circumcenter,       // 1. Shewchuk / Si baseline
+  OffCenter,          // 2. Üngör; Jampani–Üngör in 3D
+  LiTeng,             // 3. random point in the picking region avoiding small slivers
+  SnowGlobeDistance,  // 4. snow globe + certified distance maximisation (section 4.2)
+  SnowGlobeAngle,     // 5. snow globe + angle (area-weighted plane distance) maximisation (App. B)
+};
+
+// "circumcenter", "offcenter", "liteng", "snowglobe" (or "snowglobe-distance"),
+// "snowglobe-angle"; throws std::invalid_argument naming the unknown strategy.
+StrategyKind parse_strategy(const std::string& name);
+const char* strategy_name(StrategyKind kind) noexcept;
+
+struct RefineParams {
+  StrategyKind strategy = StrategyKind::SnowGlobeDistance;
+  double rho_bar = 1.4;     // radius-edge bound: a tet with rho >= rho_bar is poor
+  double sigma_bar = 0.02;  // sliver bound (volume-edge ratio) for the strategies that remove slivers (3-5)
+  // Picking region: the ball at the circumcentre of radius R - gamma*l, or delta*R
+  // when use_delta; every point of it is at least gamma*l from every vertex.
+  double gamma = 1.0;
+  bool use_delta = false;
+  double delta = 0.5;
+  double max_volume = 0;  // > 0: tets larger than this are poor
+  // Optional size field: the largest acceptable circumradius at a point (evaluated at
+  // the tet's circumcentre); tets with a larger circumradius are poor.
+  std::function<double(const double*)> size_field;
+  bool torus_fallback = true;  // strategies 4-5: the spindle-torus fallback when a tet has no snow globe
+  std::size_t max_steiner = 5'000'000;  // insertion budget
+  std::uint64_t seed = 1;               // Li–Teng's random points
+  bool debug_checks = false;            // full validity check after every insertion (tests)
+};
+
+// Which construction placed a vertex (the event log and the statistics use it).
+enum class Branch : std::uint8_t {
+  Circumcenter,        // a tet's circumcentre (strategy 1, and the last fallback of the others)
+  OffCenter,
+  PickingRandom,       // Li–Teng: a random point of the picking region with no small sliver
+  PickingBestRandom,   // Li–Teng: every try made a sliver; the best of them
+  SnowGlobe,           // the optimizer's point in snow globe ∩ picking region minus forbidden regions
+  SnowGlobeRelaxed,    // ... with sigma_bar halved for this insertion (once or more)
+  SnowGlobeUnforbidden,  // ... without forbidden regions (they left nothing)
+  Torus,               // no snow globe: the optimizer's point inside the spindle torus ∩ picking region
+  SegmentSplit,        // boundary: a subsegment's midpoint
+  FacetSplit,          // boundary: a subfacet's circumcentre
+};
+const char* branch_name(Branch b) noexcept;
+inline constexpr int kBranchCount = 10;
+
+// One insertion, for the experiments (RefineParams-independent, cheap to record).
+struct InsertionEvent {
+  double key = 0;             // the processed tet's shortest edge (0 for boundary splits)
+  std::array<double, 3> point{};
+  double nearest = 0;         // distance from the point to the nearest vertex before insertion
+  double min_pushed_key = 0;  // smallest key of the poor tets this insertion queued (inf: none)
+  Branch branch = Branch::Circumcenter;
+  std::uint32_t vertex = 0;
+};
+
+struct Histogram {
+  double lo = 0, width = 1;
+  std::vector<std::uint64_t> counts;
+};
+
+struct FinalQuality {
+  std::size_t vertices = 0, tets = 0;
+  double min_dihedral_deg = 0, max_dihedral_deg = 0;
+  double max_rho = 0, min_sigma = 0, min_sigma_normalized = 0;
+  std::size_t poor_rho = 0, slivers = 0;  // tets still violating rho_bar / sigma_bar
+  Histogram dihedral_deg;  // 5-degree bins over [0, 180)
+  Histogram rho;           // 0.1-wide bins over [0.6, 3), last bin open
+  Histogram sigma_normalized;  // 0.05-wide bins over [0, 1.2)
+};
+
+struct RefineStats {
+  std::uint64_t steiner = 0;           // vertices inserted
+  std::uint64_t by_branch[kBranchCount] = {};
+  std::uint64_t tets_processed = 0, stale_entries = 0;
+  std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
+  std::uint64_t boundary_splits_refused = 0;  // no double exactly on the facet/segment nearby
+  std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
+  std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
+  std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
+  std::uint64_t liteng_tries = 0;
+  // Optimizer statistics summed over the strategy's solves.
+  std::uint64_t solves = 0, solver_combinations = 0, solver_candidates = 0, solver_escalated = 0;
+  std::uint64_t solver_sites = 0, solver_forbidden = 0;
+  double solver_seconds = 0;
+  double seconds = 0;
+};
+
+struct RefineResult {
+  bool budget_exhausted = false;
+  RefineStats stats;
+  FinalQuality quality;
+};
+
+// The event log: off (null) by default; an insertion costs one nearest-vertex query and a
+// push_back when on.
+using EventLog = std::vector<InsertionEvent>;
+
+// Refines the Delaunay triangulation of `mesh` (dimension 3; its convex hull is the
+// domain) in place. Vertices inserted get payload 1 (Steiner), input vertices keep
+// theirs. Deterministic for fixed parameters (ties in the queue are broken by vertex
+// ids, Li–Teng draws from params.seed). Throws std::invalid_argument for bad parameters
+// (rho_bar <= sqrt(6)/4, which no tet meets; negative sigma_bar or max_volume; gamma
+// outside (0, 1]; delta outside (0, 1)) and DegenerateInputError when the mesh is not 3D.
+// Cost: O(log n) queue work per insertion plus the strategy's placement.
+RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
+
+class SteinerStrategy;
+// The same loop with a caller's strategy (strategy.hpp); params.strategy is ignored.
+RefineResult refine(core::Delaunay& mesh, const RefineParams& params, SteinerStrategy& strategy,
+                    EventLog* log = nullptr);
+
+// The quality summary of the finite tets of a mesh against the bounds of params.
+FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params);
+
+}  // namespace snowglobe::refine

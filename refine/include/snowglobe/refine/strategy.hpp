@@ -1,0 +1,80 @@
+#pragma once
+// One interface for every Steiner strategy, so that the engine (refiner.hpp) is the same
+// for all of them and the comparison is fair: a strategy sees the mesh and the poor tet,
+// proposes one point, and names the construction that produced it. Where the point goes
+// from there — rejected for leaving the domain or encroaching the boundary, or
+// inserted — is the engine's business, identical for all.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/refine/quality.hpp>
+#include <snowglobe/refine/refiner.hpp>
+#include <snowglobe/solver/problem.hpp>
+
+namespace snowglobe::refine {
+
+struct PoorTet {
+  core::TetId tet = core::kNone;
+  std::array<core::VertexId, 4> v{};
+  std::array<std::array<double, 3>, 4> p{};  // the vertices' coordinates
+  TetQuality quality;
+  std::array<double, 3> circumcentre{};
+  bool sliver = false;  // poor only for its volume-edge ratio
+};
+
+struct StrategyContext {
+  const core::Delaunay& mesh;
+  const RefineParams& params;
+  RefineStats& stats;
+  std::mt19937_64& rng;
+};
+
+struct Placement {
+  std::array<double, 3> point{};
+  Branch branch = Branch::Circumcenter;
+};
+
+class SteinerStrategy {
+ public:
+  virtual ~SteinerStrategy() = default;
+  virtual const char* name() const noexcept = 0;
+  // Whether sigma_bar makes a tet poor for this strategy (those that can remove
+  // slivers; circumcentre-like strategies would not terminate on slivers).
+  virtual bool removes_slivers() const noexcept = 0;
+  // A Steiner point for the poor tet t (a finite tet of ctx.mesh). Must not modify
+  // the mesh; may return a point outside the domain (the engine rejects it).
+  virtual Placement place(const StrategyContext& ctx, const PoorTet& t) = 0;
+};
+
+std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
+
+// The placement problem strategies 4-6 hand to the optimizer for a poor tet, exposed so
+// that tests and experiments can solve it otherwise (brute force) and compare.
+//
+// The search region is the snow globe of t (or, without one and with the torus
+// fallback, the spindle torus's meridian ball towards the circumcentre) ∩ the picking
+// region. The sites are the vertices of the tets whose circumballs meet both balls (the
+// nearest vertex of any point there is among them). The potential sliver facets are the
+// faces of those tets with rho < rho_bar whose forbidden regions meet the search
+// region; with forbid they are subtracted from it (distance maximisation, strategy 4),
+// otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
+// plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
+// measured with l_g. Empty when the tet has neither snow globe nor (with the fallback) a
+// meridian ball, or no picking region.
+struct PlacementProblem {
+  solver::Problem problem;
+  bool torus = false;         // the region came from the spindle-torus fallback
+  std::size_t facets = 0;     // potential sliver facets used
+  std::size_t forbidden_dropped = 0;  // facets whose forbidden region misses the search region
+};
+enum class PlacementObjective : std::uint8_t { Distance, Angle };
+std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
+                                                  const PoorTet& t, PlacementObjective objective,
+                                                  double sigma_bar, bool forbid);
+
+}  // namespace snowglobe::refine

@@ -1,0 +1,136 @@
+#include "boundary_geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <snowglobe/predicates/orient.hpp>
+#include <snowglobe/solver/number.hpp>
+
+namespace snowglobe::refine::detail {
+
+namespace {
+using solver::Rational;
+using solver::to_rational;
+using RV = std::array<Rational, 3>;
+
+RV rsub(const double* p, const double* q) {
+  return {to_rational(p[0]) - to_rational(q[0]), to_rational(p[1]) - to_rational(q[1]),
+          to_rational(p[2]) - to_rational(q[2])};
+}
+Rational rdot(const RV& u, const RV& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
+RV rcross(const RV& u, const RV& v) {
+  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+}
+
+P3 sub(const double* p, const double* q) { return {p[0] - q[0], p[1] - q[1], p[2] - q[2]}; }
+double dot(const P3& u, const P3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
+P3 cross(const P3& u, const P3& v) {
+  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+}
+double norm(const P3& u) { return std::sqrt(dot(u, u)); }
+
+// The filters below use a deliberately loose relative bound (1e-9, about 10^7 times the
+// rounding error of these few operations) instead of a derived one: they run a few
+// times per boundary element, and only the near-zero cases fall to rationals.
+constexpr double kLoose = 1e-9;
+
+// The double x as an exact rational test: whether r is a double, and which.
+bool exact_double(const Rational& r, double& out) {
+  out = solver::to_double(r);
+  return std::isfinite(out) && to_rational(out) == r;
+}
+
+// Offsets in ulps, nearest first: 0, 1, -1, 2, -2, ...
+constexpr int kSnapUlps = 4;
+double step_ulps(double x, int k) {
+  for (; k > 0; --k) x = std::nextafter(x, INFINITY);
+  for (; k < 0; ++k) x = std::nextafter(x, -INFINITY);
+  return x;
+}
+int offset(int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); }
+}  // namespace
+
+bool in_diametral_ball(const double* a, const double* b, const double* p) {
+  const P3 u = sub(p, a), v = sub(p, b);
+  const double f = dot(u, v);
+  const double mag = std::fabs(u[0] * v[0]) + std::fabs(u[1] * v[1]) + std::fabs(u[2] * v[2]);
+  if (std::fabs(f) > kLoose * mag) return f < 0;
+  return rdot(rsub(p, a), rsub(p, b)) < 0;
+}
+
+bool in_diametral_ball(const double* a, const double* b, const double* c, const double* p) {
+  // With u = b - a, v = c - a, w = u x v, q = p - a, the circumcentre is
+  // a + (|u|² (v x w) + |v|² (w x u)) / (2 |w|²), and p is inside iff
+  // |q|² |w|² - q.(|u|² (v x w) + |v|² (w x u)) < 0.
+  {
+    const P3 u = sub(b, a), v = sub(c, a), q = sub(p, a), w = cross(u, v);
+    const P3 vw = cross(v, w), wu = cross(w, u);
+    const double uu = dot(u, u), vv = dot(v, v), qq = dot(q, q), ww = dot(w, w);
+    P3 s;
+    for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
+    const double f = qq * ww - dot(q, s);
+    const double mag = qq * ww + norm(q) * (uu * norm(vw) + vv * norm(wu));
+    if (std::fabs(f) > kLoose * mag) return f < 0;
+  }
+  const RV u = rsub(b, a), v = rsub(c, a), q = rsub(p, a), w = rcross(u, v);
+  const RV vw = rcross(v, w), wu = rcross(w, u);
+  const Rational uu = rdot(u, u), vv = rdot(v, v);
+  RV s;
+  for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
+  return rdot(q, q) * rdot(w, w) - rdot(q, s) < 0;
+}
+
+bool snap_to_line(const double* a, const double* b, P3& p) {
+  if (predicates::collinear(a, b, p.data())) return true;
+  // Parametrise by the coordinate along which ab moves most; the others follow exactly.
+  const P3 d = sub(b, a);
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::fabs(d[i]) > std::fabs(d[k])) k = i;
+  const RV rd = rsub(b, a);
+  for (int i = 0; i < 2 * kSnapUlps + 1; ++i) {
+    const double xk = step_ulps(p[k], offset(i));
+    const Rational t = (to_rational(xk) - to_rational(a[k])) / rd[k];
+    P3 q;
+    q[k] = xk;
+    bool ok = true;
+    for (int j = 0; j < 3 && ok; ++j)
+      if (j != k) ok = exact_double(to_rational(a[j]) + t * rd[j], q[j]);
+    if (ok && predicates::collinear(a, b, q.data())) {
+      p = q;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
+  if (predicates::orient3d(a, b, c, p.data()) == predicates::Sign::Zero) return true;
+  // Solve the plane equation for the coordinate with the largest normal component,
+  // trying the other two at small ulp offsets.
+  const P3 n = cross(sub(b, a), sub(c, a));
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::fabs(n[i]) > std::fabs(n[k])) k = i;
+  const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+  const RV rn = rcross(rsub(b, a), rsub(c, a));
+  const RV ra = {to_rational(a[0]), to_rational(a[1]), to_rational(a[2])};
+  const Rational d = rdot(rn, ra);
+  for (int s = 0; s <= 2 * kSnapUlps; ++s)  // by growing L1 distance of the offsets
+    for (int i = 0; i < 2 * kSnapUlps + 1; ++i)
+      for (int j = 0; j < 2 * kSnapUlps + 1; ++j) {
+        if (i + j != s) continue;
+        P3 q;
+        q[i1] = step_ulps(p[i1], offset(i));
+        q[i2] = step_ulps(p[i2], offset(j));
+        const Rational xk = (d - rn[i1] * to_rational(q[i1]) - rn[i2] * to_rational(q[i2])) / rn[k];
+        if (!exact_double(xk, q[k])) continue;
+        if (predicates::orient3d(a, b, c, q.data()) == predicates::Sign::Zero) {
+          p = q;
+          return true;
+        }
+      }
+  return false;
+}
+
+}  // namespace snowglobe::refine::detail

@@ -1,0 +1,28 @@
+#pragma once
+// Exact tests and snapping for the domain boundary (refiner.cpp). The boundary is read
+// off the mesh with exact predicates, so the points placed on it must lie on it exactly
+// and the encroachment tests must not waver between calls.
+
+#include <array>
+
+namespace snowglobe::refine::detail {
+
+using P3 = std::array<double, 3>;
+
+// p strictly inside the diametral ball of segment ab: (p - a).(p - b) < 0. Exact
+// (double filter, rational fallback).
+bool in_diametral_ball(const double* a, const double* b, const double* p);
+
+// p strictly inside the diametral ball of triangle abc (the smallest sphere through a,
+// b, c: centred at the circumcentre in the triangle's plane). Exact. abc not collinear.
+bool in_diametral_ball(const double* a, const double* b, const double* c, const double* p);
+
+// A double point exactly on the line ab (collinear, exactly) within a few ulps of p in
+// every coordinate; false when there is none that close. p is on it if it can be.
+bool snap_to_line(const double* a, const double* b, P3& p);
+
+// A double point exactly on the plane of abc (orient3d = 0) near p; false when none is
+// found within a few ulps of p.
+bool snap_to_plane(const double* a, const double* b, const double* c, P3& p);
+
+}  // namespace snowglobe::refine::detail

@@ -1,0 +1,535 @@
+// The refinement loop of refiner.hpp: one engine for every strategy.
+#include <snowglobe/refine/construction.hpp>
+#include <snowglobe/refine/refiner.hpp>
+#include <snowglobe/refine/strategy.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <queue>
+#include <set>
+#include <stdexcept>
+#include <unordered_set>
+
+#include <snowglobe/predicates/orient.hpp>
+
+#include "boundary_geometry.hpp"
+
+namespace snowglobe::refine {
+
+StrategyKind parse_strategy(const std::string& name) {
+  if (name == "circumcenter" || name == "circumcentre") return StrategyKind::Circumcenter;
+  if (name == "offcenter" || name == "off-center" || name == "offcentre") return StrategyKind::OffCenter;
+  if (name == "liteng" || name == "li-teng") return StrategyKind::LiTeng;
+  if (name == "snowglobe" || name == "snowglobe-distance") return StrategyKind::SnowGlobeDistance;
+  if (name == "snowglobe-angle") return StrategyKind::SnowGlobeAngle;
+  throw std::invalid_argument("unknown strategy '" + name +
+                              "' (circumcenter, offcenter, liteng, snowglobe, snowglobe-angle)");
+}
+
+const char* strategy_name(StrategyKind kind) noexcept {
+  switch (kind) {
+    case StrategyKind::Circumcenter: return "circumcenter";
+    case StrategyKind::OffCenter: return "offcenter";
+    case StrategyKind::LiTeng: return "liteng";
+    case StrategyKind::SnowGlobeDistance: return "snowglobe";
+    case StrategyKind::SnowGlobeAngle: return "snowglobe-angle";
+  }
+  return "?";
+}
+
+const char* branch_name(Branch b) noexcept {
+  switch (b) {
+    case Branch::Circumcenter: return "circumcenter";
+    case Branch::OffCenter: return "offcenter";
+    case Branch::PickingRandom: return "picking-random";
+    case Branch::PickingBestRandom: return "picking-best-random";
+    case Branch::SnowGlobe: return "snowglobe";
+    case Branch::SnowGlobeRelaxed: return "snowglobe-relaxed-sigma";
+    case Branch::SnowGlobeUnforbidden: return "snowglobe-no-forbidden";
+    case Branch::Torus: return "torus";
+    case Branch::SegmentSplit: return "segment-split";
+    case Branch::FacetSplit: return "facet-split";
+  }
+  return "?";
+}
+
+namespace {
+
+using core::Delaunay;
+using core::TetId;
+using core::VertexId;
+using core::kGhost;
+using core::kNone;
+using detail::P3;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::uint32_t kPayloadSteiner = 1;
+
+void validate(const RefineParams& p) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument("refine: " + what); };
+  if (!(p.rho_bar > kRegularRho)) bad("rho_bar must exceed sqrt(6)/4 = 0.612 (no tet has a smaller radius-edge ratio)");
+  if (!(p.sigma_bar >= 0)) bad("sigma_bar must be >= 0");
+  if (!(p.gamma > 0 && p.gamma <= 1)) bad("gamma must be in (0, 1]");
+  if (p.use_delta && !(p.delta > 0 && p.delta < 1)) bad("delta must be in (0, 1)");
+  if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
+}
+
+// What the queue needs of a tet, cheaply (no angles).
+struct Measure {
+  double shortest = 0, R = kInf, volume = 0;
+  P3 centre{};
+};
+Measure measure(const double* p[4]) {
+  Measure m;
+  double l2 = kInf;
+  for (const auto& e : kTetEdges) {
+    const double dx = p[e[0]][0] - p[e[1]][0], dy = p[e[0]][1] - p[e[1]][1], dz = p[e[0]][2] - p[e[1]][2];
+    l2 = std::min(l2, dx * dx + dy * dy + dz * dz);
+  }
+  m.shortest = std::sqrt(l2);
+  if (circumcenter(p[0], p[1], p[2], p[3], m.centre.data())) {
+    const double dx = m.centre[0] - p[0][0], dy = m.centre[1] - p[0][1], dz = m.centre[2] - p[0][2];
+    m.R = std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+  const double v[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+  const double w[3] = {p[3][0] - p[0][0], p[3][1] - p[0][1], p[3][2] - p[0][2]};
+  m.volume = (u[0] * (v[1] * w[2] - v[2] * w[1]) + u[1] * (v[2] * w[0] - v[0] * w[2]) +
+              u[2] * (v[0] * w[1] - v[1] * w[0])) / 6.0;
+  return m;
+}
+
+struct Entry {
+  double key;
+  std::array<VertexId, 4> ids;  // sorted: the deterministic tie-break
+  TetId tet;
+  std::uint32_t gen;
+  // std::priority_queue keeps the largest on top: "larger" = later.
+  bool operator<(const Entry& o) const { return key != o.key ? key > o.key : ids > o.ids; }
+};
+
+using Key3 = std::array<VertexId, 3>;  // a boundary element; segments have [2] = kNone
+Key3 seg_key(VertexId a, VertexId b) { return {std::min(a, b), std::max(a, b), kNone}; }
+Key3 tri_key(VertexId a, VertexId b, VertexId c) {
+  Key3 k = {a, b, c};
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
+// A queued boundary element. Forced: a proposed Steiner point encroaches it (or left the
+// domain through it), so it is split even when no vertex encroaches it.
+struct Split {
+  Key3 k;
+  bool forced;
+};
+
+class Engine {
+ public:
+  Engine(Delaunay& m, const RefineParams& p, SteinerStrategy& s, EventLog* log)
+      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), ctx_{m, p, stats_, rng_} {}
+
+  RefineResult run() {
+    const auto start = std::chrono::steady_clock::now();
+    if (m_.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
+    m_.set_debug_checks(p_.debug_checks);
+    boundary_.assign(m_.vertex_capacity(), 0);
+    for (TetId t = 0; t < m_.tet_capacity(); ++t)
+      if (!m_.is_dead(t) && m_.is_ghost(t))
+        for (int i = 0; i < 3; ++i) boundary_[m_.vertices(t)[i]] = 1;
+    gen_.assign(m_.tet_capacity(), 0);
+    std::vector<TetId> all;
+    m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
+    examine(all);
+
+    RefineResult result;
+    while (true) {
+      if (stats_.steiner >= p_.max_steiner) {
+        result.budget_exhausted = true;
+        break;
+      }
+      if (!segments_.empty()) {
+        const Split sp = segments_.front();
+        segments_.pop_front();
+        split_segment(sp.k, sp.forced);
+      } else if (!facets_.empty()) {
+        const Split sp = facets_.front();
+        facets_.pop_front();
+        split_facet(sp.k, sp.forced);
+      } else if (!queue_.empty()) {
+        const Entry e = queue_.top();
+        queue_.pop();
+        process(e);
+      } else {
+        break;
+      }
+    }
+    m_.set_debug_checks(false);
+    stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.stats = stats_;
+    result.quality = measure_quality(m_, p_);
+    return result;
+  }
+
+ private:
+  // --- Tets ----------------------------------------------------------------------------
+  bool poor(const Measure& q, bool& sliver) const {
+    sliver = false;
+    const double rho = q.shortest > 0 ? q.R / q.shortest : kInf;
+    if (rho >= p_.rho_bar) return true;
+    if (p_.max_volume > 0 && q.volume > p_.max_volume) return true;
+    if (p_.size_field && q.R > p_.size_field(q.centre.data())) return true;
+    if (s_.removes_slivers() && p_.sigma_bar > 0 &&
+        q.volume / (q.shortest * q.shortest * q.shortest) < p_.sigma_bar) {
+      sliver = true;
+      return true;
+    }
+    return false;
+  }
+
+  void consider(TetId t) {
+    const VertexId* v = m_.vertices(t);
+    const double* p[4] = {m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), m_.point(v[3])};
+    const Measure q = measure(p);
+    bool sliver;
+    if (!poor(q, sliver)) return;
+    Entry e{q.shortest, {v[0], v[1], v[2], v[3]}, t, gen_[t]};
+    std::sort(e.ids.begin(), e.ids.end());
+    queue_.push(e);
+    pushed_min_ = std::min(pushed_min_, q.shortest);
+  }
+
+  void process(const Entry& e) {
+    if (m_.is_dead(e.tet) || m_.is_ghost(e.tet) || gen_[e.tet] != e.gen) {
+      ++stats_.stale_entries;
+      return;
+    }
+    ++stats_.tets_processed;
+    PoorTet t;
+    t.tet = e.tet;
+    const VertexId* v = m_.vertices(e.tet);
+    for (int i = 0; i < 4; ++i) {
+      t.v[static_cast<std::size_t>(i)] = v[i];
+      const double* x = m_.point(v[i]);
+      t.p[static_cast<std::size_t>(i)] = {x[0], x[1], x[2]};
+    }
+    t.quality = tet_quality(t.p[0].data(), t.p[1].data(), t.p[2].data(), t.p[3].data());
+    const double* pp[4] = {t.p[0].data(), t.p[1].data(), t.p[2].data(), t.p[3].data()};
+    const Measure q = measure(pp);
+    t.circumcentre = q.centre;
+    poor(q, t.sliver);
+
+    Placement pl = s_.place(ctx_, t);
+    if (!std::isfinite(pl.point[0]) || !std::isfinite(pl.point[1]) || !std::isfinite(pl.point[2])) {
+      ++stats_.unfixable;
+      return;
+    }
+    const core::Location loc = m_.locate(pl.point.data(), v[0]);
+    if (loc.vertex != kNone) {
+      ++stats_.unfixable;
+      return;
+    }
+    if (loc.outside) {
+      ++stats_.rejected_outside;
+      const VertexId* g = m_.vertices(loc.tet);
+      const Key3 k = tri_key(g[0], g[1], g[2]);
+      if (refused_.count(k)) {
+        ++stats_.unfixable;
+        return;
+      }
+      facets_.push_back({k, true});
+      queue_.push(e);
+      return;
+    }
+    std::vector<Key3> segs, tris;
+    encroached(pl.point.data(), v[0], segs, tris);
+    if (!segs.empty() || !tris.empty()) {
+      ++stats_.rejected_encroaching;
+      bool any = false;
+      for (const Key3& k : segs)
+        if (!refused_.count(k)) segments_.push_back({k, true}), any = true;
+      for (const Key3& k : tris)
+        if (!refused_.count(k)) facets_.push_back({k, true}), any = true;
+      if (any) queue_.push(e);
+      else ++stats_.unfixable;
+      return;
+    }
+    insert(pl.point, pl.branch, e.key, v[0], false);
+  }
+
+  // --- Boundary --------------------------------------------------------------------------
+  bool on_boundary(VertexId v) const { return v < boundary_.size() && boundary_[v]; }
+
+  // The tets around edge ab, starting from t (which contains both); the non-ab vertices
+  // of each are reported. False if the walk does not close (a bug guard).
+  template <class F>
+  bool around_edge(TetId t, VertexId a, VertexId b, F&& f) const {
+    auto others = [&](TetId u, VertexId& x, VertexId& y) {
+      int n = 0;
+      for (int i = 0; i < 4; ++i) {
+        const VertexId w = m_.vertices(u)[i];
+        if (w != a && w != b) (n++ == 0 ? x : y) = w;
+      }
+    };
+    VertexId x = kNone, y = kNone;
+    others(t, x, y);
+    TetId cur = t;
+    for (int steps = 0; steps < 100000; ++steps) {
+      f(cur, x, y);
+      int sx = 0;
+      while (m_.vertices(cur)[sx] != x) ++sx;
+      const TetId next = core::tet_of(m_.neighbors(cur)[sx]);
+      VertexId p = kNone, q = kNone;
+      others(next, p, q);
+      const VertexId z = p == y ? q : p;
+      cur = next, x = y, y = z;
+      if (cur == t) return true;
+    }
+    return false;
+  }
+
+  // Whether the mesh edge ab (of tet t) is a subsegment: a hull edge whose two hull
+  // triangles are not coplanar. Exact.
+  bool subsegment(TetId t, VertexId a, VertexId b) const {
+    if (!on_boundary(a) || !on_boundary(b)) return false;
+    VertexId c[2] = {kNone, kNone};
+    int n = 0;
+    around_edge(t, a, b, [&](TetId u, VertexId x, VertexId y) {
+      if (!m_.is_ghost(u) || n >= 2) return;
+      c[n++] = x == kGhost ? y : x;
+    });
+    if (n < 2) return false;
+    return predicates::orient3d(m_.point(a), m_.point(b), m_.point(c[0]), m_.point(c[1])) != predicates::Sign::Zero;
+  }
+
+  // The subsegments and subfacets that x (not a vertex) lies strictly inside the
+  // diametral balls of, among the boundary elements of x's cavity.
+  void encroached(const double* x, VertexId hint, std::vector<Key3>& segs, std::vector<Key3>& tris) {
+    cavity_.clear();
+    m_.conflict_region(x, cavity_, hint);
+    std::set<Key3> seen;
+    for (TetId c : cavity_) {
+      const VertexId* v = m_.vertices(c);
+      if (m_.is_ghost(c)) {
+        const Key3 k = tri_key(v[0], v[1], v[2]);
+        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), x))
+          tris.push_back(k);
+        continue;
+      }
+      for (int f = 0; f < 4; ++f) {
+        if (!m_.is_ghost(core::tet_of(m_.neighbors(c)[f]))) continue;
+        const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], d = v[core::kFacetVertex[f][2]];
+        const Key3 k = tri_key(a, b, d);
+        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(d), x))
+          tris.push_back(k);
+      }
+      for (const auto& e : kTetEdges) {
+        const VertexId a = v[e[0]], b = v[e[1]];
+        const Key3 k = seg_key(a, b);
+        if (!on_boundary(a) || !on_boundary(b) || !seen.insert(k).second) continue;
+        if (detail::in_diametral_ball(m_.point(a), m_.point(b), x) && subsegment(c, a, b)) segs.push_back(k);
+      }
+    }
+  }
+
+  // A tet containing the vertices of k (kNone entries ignored), or kNone.
+  TetId find_tet(const Key3& k, bool want_hull_face) {
+    m_.incident_tets(k[0], scratch_);
+    for (TetId t : scratch_) {
+      const VertexId* v = m_.vertices(t);
+      auto has = [&](VertexId w) { return w == kNone || std::find(v, v + 4, w) != v + 4; };
+      if (!has(k[1]) || !has(k[2])) continue;
+      if (want_hull_face && m_.is_ghost(t)) return t;
+      if (!want_hull_face && !m_.is_ghost(t)) return t;
+    }
+    return kNone;
+  }
+
+  void split_segment(const Key3& k, bool forced) {
+    const TetId t = find_tet(k, false);
+    if (t == kNone || !subsegment(t, k[0], k[1])) return;  // split already
+    const double *a = m_.point(k[0]), *b = m_.point(k[1]);
+    bool enc = forced;
+    if (!enc) around_edge(t, k[0], k[1], [&](TetId, VertexId x, VertexId y) {
+      for (VertexId w : {x, y})
+        if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
+    });
+    if (!enc) return;
+    P3 mid = {a[0] + 0.5 * (b[0] - a[0]), a[1] + 0.5 * (b[1] - a[1]), a[2] + 0.5 * (b[2] - a[2])};
+    if (!detail::snap_to_line(a, b, mid) || mid == P3{a[0], a[1], a[2]} || mid == P3{b[0], b[1], b[2]}) {
+      refuse(k);
+      return;
+    }
+    insert(mid, Branch::SegmentSplit, 0.0, k[0], true);
+  }
+
+  void split_facet(const Key3& k, bool forced) {
+    const TetId g = find_tet(k, true);
+    if (g == kNone) return;  // no longer a hull triangle: split already
+    const TetId inner = core::tet_of(m_.neighbors(g)[3]);
+    const VertexId* iv = m_.vertices(inner);
+    const double *a = m_.point(k[0]), *b = m_.point(k[1]), *c = m_.point(k[2]);
+    VertexId apex = kNone;
+    for (int i = 0; i < 4; ++i)
+      if (iv[i] != k[0] && iv[i] != k[1] && iv[i] != k[2]) apex = iv[i];
+    if (!forced && (apex == kNone || !detail::in_diametral_ball(a, b, c, m_.point(apex)))) return;
+    P3 cc;
+    double r;
+    if (!triangle_circumcircle(a, b, c, cc, r) || !detail::snap_to_plane(a, b, c, cc)) {
+      refuse(k);
+      return;
+    }
+    const core::Location loc = m_.locate(cc.data(), k[0]);
+    if (loc.vertex != kNone) {
+      refuse(k);
+      return;
+    }
+    // Ruppert's rule: a subfacet circumcentre that encroaches a subsegment splits the
+    // subsegment instead (and then the subfacet is looked at again).
+    std::vector<Key3> segs, tris;
+    encroached(cc.data(), k[0], segs, tris);
+    bool any = false;
+    for (const Key3& s : segs)
+      if (!refused_.count(s)) segments_.push_front({s, true}), any = true;
+    if (any) {
+      facets_.push_back({k, forced});
+      return;
+    }
+    if (loc.outside) {
+      refuse(k);  // outside, yet no subsegment to blame: leave it
+      return;
+    }
+    insert(cc, Branch::FacetSplit, 0.0, k[0], true);
+  }
+
+  void refuse(const Key3& k) {
+    if (refused_.insert(k).second) ++stats_.boundary_splits_refused;
+  }
+
+  // --- Insertion -------------------------------------------------------------------------
+  void insert(const P3& x, Branch branch, double key, VertexId hint, bool on_boundary_point) {
+    InsertionEvent ev;
+    if (log_) {
+      const VertexId nv = m_.nearest_vertex(x.data(), hint);
+      const double* q = m_.point(nv);
+      ev.nearest = std::sqrt((x[0] - q[0]) * (x[0] - q[0]) + (x[1] - q[1]) * (x[1] - q[1]) + (x[2] - q[2]) * (x[2] - q[2]));
+    }
+    const core::InsertResult r = m_.insert(x.data(), hint);
+    if (!r.inserted) {
+      ++stats_.unfixable;
+      return;
+    }
+    ++stats_.steiner;
+    ++stats_.by_branch[static_cast<int>(branch)];
+    m_.set_payload(r.vertex, kPayloadSteiner);
+    if (boundary_.size() <= r.vertex) boundary_.resize(r.vertex + 1, 0);
+    boundary_[r.vertex] = on_boundary_point ? 1 : 0;
+    pushed_min_ = kInf;
+    examine(m_.last_new_tets());
+    if (log_) {
+      ev.key = key;
+      ev.point = x;
+      ev.branch = branch;
+      ev.vertex = r.vertex;
+      ev.min_pushed_key = pushed_min_;
+      log_->push_back(ev);
+    }
+  }
+
+  // New (or initial) tets: queue the poor ones, and the boundary elements on them that
+  // their vertices encroach. For a hull triangle the apex of its inner tet decides (if
+  // any vertex is inside the diametral ball, that apex is); for a subsegment, the link
+  // vertices, each seen from some new tet around it.
+  void examine(const std::vector<TetId>& tets) {
+    if (gen_.size() < m_.tet_capacity()) gen_.resize(m_.tet_capacity(), 0);
+    for (TetId t : tets) ++gen_[t];
+    for (TetId t : tets) {
+      if (m_.is_dead(t) || m_.is_ghost(t)) continue;
+      consider(t);
+      const VertexId* v = m_.vertices(t);
+      for (int f = 0; f < 4; ++f) {
+        if (!m_.is_ghost(core::tet_of(m_.neighbors(t)[f]))) continue;
+        const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], c = v[core::kFacetVertex[f][2]];
+        if (detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(c), m_.point(v[f])))
+          facets_.push_back({tri_key(a, b, c), false});
+      }
+      for (const auto& e : kTetEdges) {
+        const VertexId a = v[e[0]], b = v[e[1]];
+        if (!on_boundary(a) || !on_boundary(b)) continue;
+        bool enc = false;
+        for (int i = 0; i < 4; ++i)
+          if (v[i] != a && v[i] != b && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(v[i]))) enc = true;
+        if (enc && subsegment(t, a, b)) segments_.push_back({seg_key(a, b), false});
+      }
+    }
+  }
+
+  Delaunay& m_;
+  const RefineParams& p_;
+  SteinerStrategy& s_;
+  EventLog* log_;
+  RefineStats stats_;
+  std::mt19937_64 rng_;
+  StrategyContext ctx_;
+  std::priority_queue<Entry> queue_;
+  std::deque<Split> segments_, facets_;
+  std::set<Key3> refused_;
+  std::vector<std::uint32_t> gen_;
+  std::vector<std::uint8_t> boundary_;
+  std::vector<TetId> cavity_, scratch_;
+  double pushed_min_ = kInf;
+};
+
+Histogram make_hist(double lo, double width, std::size_t bins) { return {lo, width, std::vector<std::uint64_t>(bins, 0)}; }
+void add(Histogram& h, double x) {
+  if (!std::isfinite(x)) x = h.lo + h.width * static_cast<double>(h.counts.size());
+  auto i = static_cast<std::ptrdiff_t>(std::floor((x - h.lo) / h.width));
+  i = std::clamp<std::ptrdiff_t>(i, 0, static_cast<std::ptrdiff_t>(h.counts.size()) - 1);
+  ++h.counts[static_cast<std::size_t>(i)];
+}
+
+}  // namespace
+
+FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params) {
+  FinalQuality fq;
+  fq.vertices = mesh.num_vertices();
+  fq.dihedral_deg = make_hist(0, 5, 36);
+  fq.rho = make_hist(0.6, 0.1, 25);
+  fq.sigma_normalized = make_hist(0, 0.05, 24);
+  fq.min_dihedral_deg = 180, fq.min_sigma = kInf, fq.min_sigma_normalized = kInf;
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  mesh.for_each_finite_tet([&](TetId t) {
+    const VertexId* v = mesh.vertices(t);
+    const TetQuality q = tet_quality(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]));
+    ++fq.tets;
+    fq.min_dihedral_deg = std::min(fq.min_dihedral_deg, q.min_dihedral * kDeg);
+    fq.max_dihedral_deg = std::max(fq.max_dihedral_deg, q.max_dihedral * kDeg);
+    fq.max_rho = std::max(fq.max_rho, q.rho);
+    fq.min_sigma = std::min(fq.min_sigma, q.sigma);
+    fq.min_sigma_normalized = std::min(fq.min_sigma_normalized, q.sigma_normalized);
+    if (q.rho >= params.rho_bar) ++fq.poor_rho;
+    if (params.sigma_bar > 0 && q.sigma < params.sigma_bar) ++fq.slivers;
+    for (double d : q.dihedral) add(fq.dihedral_deg, d * kDeg);
+    add(fq.rho, q.rho);
+    add(fq.sigma_normalized, q.sigma_normalized);
+  });
+  if (fq.tets == 0) fq.min_dihedral_deg = fq.min_sigma = fq.min_sigma_normalized = 0;
+  return fq;
+}
+
+RefineResult refine(core::Delaunay& mesh, const RefineParams& params, SteinerStrategy& strategy, EventLog* log) {
+  validate(params);
+  Engine engine(mesh, params, strategy, log);
+  return engine.run();
+}
+
+RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log) {
+  validate(params);
+  auto strategy = make_strategy(params.strategy);
+  Engine engine(mesh, params, *strategy, log);
+  return engine.run();
+}
+
+}  // namespace snowglobe::refine

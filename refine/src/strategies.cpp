@@ -1,0 +1,299 @@
+// The Steiner strategies of issue 5, one class each behind SteinerStrategy.
+#include <snowglobe/refine/construction.hpp>
+#include <snowglobe/refine/strategy.hpp>
+#include <snowglobe/solver/kkt_enumerator.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <unordered_set>
+
+namespace snowglobe::refine {
+
+namespace {
+
+using core::TetId;
+using core::VertexId;
+
+double dist2(const double* p, const double* q) {
+  const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+double dist(const double* p, const double* q) { return std::sqrt(dist2(p, q)); }
+
+bool balls_meet(const double* c1, double r1, const double* c2, double r2) {
+  // A superset test (relative slack): a tet wrongly kept costs a site, one wrongly
+  // dropped could hide the nearest vertex.
+  const double r = (r1 + r2) * (1 + 1e-9);
+  return dist2(c1, c2) <= r * r;
+}
+
+Placement circumcentre_of(const PoorTet& t) { return {t.circumcentre, Branch::Circumcenter}; }
+
+class CircumcenterStrategy final : public SteinerStrategy {
+ public:
+  const char* name() const noexcept override { return "circumcenter"; }
+  bool removes_slivers() const noexcept override { return false; }
+  Placement place(const StrategyContext&, const PoorTet& t) override { return circumcentre_of(t); }
+};
+
+// Üngör's off-centre, in 3D on the smallest facet f: on the line from f's circumcentre
+// towards the tet's circumcentre (the line normal to f), the point x where the tet (f, x)
+// has radius-edge ratio exactly rho_bar — its circumsphere the sphere of radius
+// rho_bar l_f through f's circumcircle, x at its far pole — when that is nearer to f than
+// the circumcentre; else the circumcentre.
+class OffCenterStrategy final : public SteinerStrategy {
+ public:
+  const char* name() const noexcept override { return "offcenter"; }
+  bool removes_slivers() const noexcept override { return false; }
+  Placement place(const StrategyContext& ctx, const PoorTet& t) override {
+    const int opp = smallest_facet(t.p.data());
+    const double* f[3];
+    for (int s = 0, n = 0; s < 4; ++s)
+      if (s != opp) f[n++] = t.p[s].data();
+    Point3 cc;
+    double rf;
+    if (!triangle_circumcircle(f[0], f[1], f[2], cc, rf)) return circumcentre_of(t);
+    const double lf = std::sqrt(std::min({dist2(f[0], f[1]), dist2(f[1], f[2]), dist2(f[0], f[2])}));
+    const double big = ctx.params.rho_bar * lf;
+    if (rf >= big) return circumcentre_of(t);
+    const double far = std::sqrt(big * big - rf * rf) + big;
+    const double to_c = dist(cc.data(), t.circumcentre.data());
+    if (!(to_c > far)) return circumcentre_of(t);
+    Placement out{{}, Branch::OffCenter};
+    for (int k = 0; k < 3; ++k) out.point[k] = cc[k] + (t.circumcentre[k] - cc[k]) * (far / to_c);
+    return out;
+  }
+};
+
+// The new tets an insertion of x would create with the finite facets of its cavity:
+// the smallest volume-edge ratio among those with rho < rho_bar (the slivers Li–Teng
+// avoid), +inf when there is none.
+double worst_sliver(const core::Delaunay& mesh, const double* x, double rho_bar, std::vector<TetId>& cavity,
+                    VertexId hint) {
+  cavity.clear();
+  mesh.conflict_region(x, cavity, hint);
+  std::unordered_set<TetId> in(cavity.begin(), cavity.end());
+  double worst = std::numeric_limits<double>::infinity();
+  for (TetId c : cavity) {
+    if (mesh.is_ghost(c)) continue;
+    const VertexId* v = mesh.vertices(c);
+    for (int f = 0; f < 4; ++f) {
+      const TetId u = core::tet_of(mesh.neighbors(c)[f]);
+      if (in.count(u)) continue;
+      const double* a = mesh.point(v[core::kFacetVertex[f][0]]);
+      const double* b = mesh.point(v[core::kFacetVertex[f][1]]);
+      const double* cc = mesh.point(v[core::kFacetVertex[f][2]]);
+      const TetQuality q = tet_quality(a, b, cc, x);
+      if (q.rho < rho_bar) worst = std::min(worst, q.sigma);
+    }
+  }
+  return worst;
+}
+
+// Li and Teng: random points of the picking region until one makes no new tet a small
+// sliver (sigma < sigma_bar among those with rho < rho_bar); after kTries, the best.
+class LiTengStrategy final : public SteinerStrategy {
+ public:
+  const char* name() const noexcept override { return "liteng"; }
+  bool removes_slivers() const noexcept override { return true; }
+  Placement place(const StrategyContext& ctx, const PoorTet& t) override {
+    const auto pick = picking_region(t.p.data(), ctx.params.gamma, ctx.params.use_delta, ctx.params.delta);
+    if (!pick) return circumcentre_of(t);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Placement best{t.circumcentre, Branch::PickingBestRandom};
+    double best_value = -1;
+    for (int i = 0; i < kTries; ++i) {
+      Point3 x;
+      double r2;
+      do {
+        for (int k = 0; k < 3; ++k) x[k] = u(ctx.rng);
+        r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+      } while (r2 > 1.0);
+      for (int k = 0; k < 3; ++k) x[k] = pick->centre[k] + pick->radius * x[k];
+      ++ctx.stats.liteng_tries;
+      const core::Location loc = ctx.mesh.locate(x.data(), t.v[0]);
+      if (loc.outside || loc.vertex != core::kNone) continue;
+      const double w = worst_sliver(ctx.mesh, x.data(), ctx.params.rho_bar, cavity_, t.v[0]);
+      if (w >= ctx.params.sigma_bar) return {x, Branch::PickingRandom};
+      if (w > best_value) best_value = w, best.point = x;
+    }
+    return best;
+  }
+
+ private:
+  static constexpr int kTries = 16;
+  std::vector<TetId> cavity_;
+};
+
+// Strategies 4 and 5: the certified optimizer over the placement problem, with the
+// fallbacks of DESIGN.md section 3 when the feasible set is empty: sigma_bar halved
+// (up to three times), then no forbidden regions, then the circumcentre.
+class SnowGlobeStrategy final : public SteinerStrategy {
+ public:
+  explicit SnowGlobeStrategy(PlacementObjective objective) : objective_(objective) {}
+  const char* name() const noexcept override {
+    return objective_ == PlacementObjective::Distance ? "snowglobe" : "snowglobe-angle";
+  }
+  bool removes_slivers() const noexcept override { return true; }
+
+  Placement place(const StrategyContext& ctx, const PoorTet& t) override {
+    RefineStats& st = ctx.stats;
+    double sigma = ctx.params.sigma_bar;
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      const bool forbid = attempt < 4 && sigma > 0;
+      if (objective_ == PlacementObjective::Angle && attempt > 0) break;  // angle: no forbidden regions to relax
+      auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid);
+      if (!pp) {
+        // No snow globe (and no torus ball): the circumcentre.
+        return circumcentre_of(t);
+      }
+      if (attempt == 0) {
+        if (pp->torus) ++st.torus_fallbacks;
+        else ++st.snow_globes_built;
+        st.forbidden_dropped += pp->forbidden_dropped;
+      }
+      const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem);
+      ++st.solves;
+      st.solver_combinations += r.stats.combinations;
+      st.solver_candidates += r.stats.candidates;
+      st.solver_escalated += r.stats.escalated;
+      st.solver_seconds += r.stats.seconds;
+      st.solver_sites += pp->problem.sites().size();
+      st.solver_forbidden += forbid ? pp->facets : 0;
+      if (r.status == solver::SolverResult::Status::Optimal) {
+        Branch b = pp->torus ? Branch::Torus
+                   : attempt == 0 ? Branch::SnowGlobe
+                   : forbid       ? Branch::SnowGlobeRelaxed
+                                  : Branch::SnowGlobeUnforbidden;
+        return {{r.point[0], r.point[1], r.point[2]}, b};
+      }
+      if (attempt < 3) {
+        sigma *= 0.5;
+        ++st.sigma_relaxations;
+      } else if (attempt == 3) {
+        sigma = 0;
+      }
+    }
+    ++st.optimizer_failed;
+    return circumcentre_of(t);
+  }
+
+ private:
+  PlacementObjective objective_;
+};
+
+}  // namespace
+
+std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
+                                                  const PoorTet& t, PlacementObjective objective,
+                                                  double sigma_bar, bool forbid) {
+  const auto pick = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
+  if (!pick) return std::nullopt;
+  const int opp = smallest_facet(t.p.data());
+  std::optional<Ball> globe = snow_globe(t.p.data(), opp, params.rho_bar);
+  bool torus = false;
+  if (!globe) {
+    if (!params.torus_fallback) return std::nullopt;
+    const int e = t.quality.shortest_edge_index;
+    const SpindleTorus st = spindle_torus(t.p[kTetEdges[e][0]].data(), t.p[kTetEdges[e][1]].data(), params.rho_bar);
+    globe = torus_meridian_ball(st, t.circumcentre.data());
+    if (!globe) return std::nullopt;
+    torus = true;
+  }
+
+  // The tets whose circumballs meet both balls: a face-connected set containing t.
+  std::vector<TetId> members{t.tet}, stack{t.tet};
+  std::unordered_set<TetId> seen{t.tet};
+  while (!stack.empty()) {
+    const TetId c = stack.back();
+    stack.pop_back();
+    for (int f = 0; f < 4; ++f) {
+      const TetId u = core::tet_of(mesh.neighbors(c)[f]);
+      if (!seen.insert(u).second || mesh.is_ghost(u)) continue;
+      const VertexId* v = mesh.vertices(u);
+      double cu[3];
+      if (!circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cu)) continue;
+      const double ru = dist(cu, mesh.point(v[0]));
+      if (!balls_meet(cu, ru, pick->centre.data(), pick->radius) || !balls_meet(cu, ru, globe->centre.data(), globe->radius))
+        continue;
+      members.push_back(u);
+      stack.push_back(u);
+    }
+  }
+
+  PlacementProblem out;
+  out.torus = torus;
+  solver::Problem& pb = out.problem;
+  std::map<VertexId, int> site;
+  std::map<std::array<VertexId, 3>, int> faces;
+  for (TetId c : members) {
+    const VertexId* v = mesh.vertices(c);
+    for (int i = 0; i < 4; ++i) site.emplace(v[i], 0);
+    for (int f = 0; f < 4; ++f) {
+      std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
+      std::sort(key.begin(), key.end());
+      faces.emplace(key, 0);
+    }
+  }
+  if (objective == PlacementObjective::Distance)
+    for (auto& [v, idx] : site) {
+      const double* p = mesh.point(v);
+      idx = pb.add_site({p[0], p[1], p[2]});
+    }
+
+  const int g = pb.add_ball(globe->centre, globe->radius);
+  const int pk = pb.add_ball(pick->centre, pick->radius);
+  std::vector<int> region = {pb.inside(g), pb.inside(pk)};
+  for (const auto& [key, unused] : faces) {
+    const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
+    const double sig = objective == PlacementObjective::Distance ? sigma_bar : params.sigma_bar;
+    const auto fr = forbidden_region(a, b, c, params.rho_bar, sig > 0 ? sig : params.sigma_bar);
+    if (!fr) continue;
+    // Does the region (B+ ∪ B-) ∩ slab meet the search region (inside both balls)?
+    const double off = std::fabs(fr->normal[0] * pick->centre[0] + fr->normal[1] * pick->centre[1] +
+                                 fr->normal[2] * pick->centre[2] - fr->offset);
+    const bool slab_meets = off <= (fr->half_width + pick->radius) * (1 + 1e-9);
+    const bool balls = (balls_meet(fr->plus.centre.data(), fr->plus.radius, pick->centre.data(), pick->radius) ||
+                        balls_meet(fr->minus.centre.data(), fr->minus.radius, pick->centre.data(), pick->radius)) &&
+                       (balls_meet(fr->plus.centre.data(), fr->plus.radius, globe->centre.data(), globe->radius) ||
+                        balls_meet(fr->minus.centre.data(), fr->minus.radius, globe->centre.data(), globe->radius));
+    if (!slab_meets || !balls) {
+      ++out.forbidden_dropped;
+      continue;
+    }
+    ++out.facets;
+    if (objective == PlacementObjective::Angle) {
+      // area / (3 l^3) * dist: with the unit normal, the weight is area / (3 l^3).
+      const double l = fr->shortest_edge;
+      pb.add_weighted_plane(fr->normal, fr->offset, fr->area / (3.0 * l * l * l));
+    } else if (forbid) {
+      const int node = pb.forbidden_region(fr->plus.centre, fr->plus.radius, fr->minus.centre, fr->minus.radius,
+                                           fr->normal, fr->offset, fr->half_width);
+      region.push_back(pb.negation(node));
+    }
+  }
+  if (objective == PlacementObjective::Angle && pb.weighted_planes().empty()) {
+    // Nothing can become a sliver: maximise the distance instead.
+    for (auto& [v, idx] : site) {
+      const double* p = mesh.point(v);
+      idx = pb.add_site({p[0], p[1], p[2]});
+    }
+  }
+  pb.set_feasible_region(pb.all_of(std::move(region)));
+  return out;
+}
+
+std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind) {
+  switch (kind) {
+    case StrategyKind::Circumcenter: return std::make_unique<CircumcenterStrategy>();
+    case StrategyKind::OffCenter: return std::make_unique<OffCenterStrategy>();
+    case StrategyKind::LiTeng: return std::make_unique<LiTengStrategy>();
+    case StrategyKind::SnowGlobeDistance: return std::make_unique<SnowGlobeStrategy>(PlacementObjective::Distance);
+    case StrategyKind::SnowGlobeAngle: return std::make_unique<SnowGlobeStrategy>(PlacementObjective::Angle);
+  }
+  return std::make_unique<CircumcenterStrategy>();
+}
+
+}  // namespace snowglobe::refine
