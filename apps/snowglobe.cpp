@@ -35,7 +35,16 @@ constexpr const char* kUsage =
     "      solver/include/snowglobe/solver/problem_io.hpp) by branch and bound (or the\n"
     "      pruned or brute-force enumeration). Prints the optimum, an\n"
     "      enclosure of its value, the active set and the statistics; exit status 4\n"
-    "      when the region is empty or unbounded.\n";
+    "      when the region is empty or unbounded.\n"
+    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--gamma G] [--max-volume V]\n"
+    "       [--max-steiner N] [--no-torus] [--seed N] [--log FILE] [--check] [-o PREFIX]\n"
+    "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
+    "      offcenter, liteng, snowglobe (default), snowglobe-angle. R: radius-edge bound\n"
+    "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
+    "      snow-globe strategies (default 0.02; a regular tet has 0.118). Prints the\n"
+    "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
+    "      CSV line per insertion; --check runs the exact validity checker. Exit status 5\n"
+    "      when the insertion budget ran out.\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -13,7 +13,7 @@ snowglobe_add_test(test_predicates predicates/test_predicates.cpp predicates/tes
 snowglobe_add_test(test_core core/test_delaunay.cpp core/test_point_io.cpp)
 snowglobe_add_test(test_solver solver/test_number.cpp solver/test_root_isolation.cpp solver/test_kkt_enumerator.cpp
   solver/test_problem_io.cpp)
-snowglobe_add_test(test_refine refine/test_quality.cpp)
+snowglobe_add_test(test_refine refine/test_quality.cpp refine/test_refiner.cpp)
 
 # Outside oracles for root isolation (issue 4): FLINT's real-root count and Arb's
 # certified complex roots, test-only, built when Debian's libflint-dev and
@@ -40,4 +40,12 @@ add_test(NAME cli.solve_bad_input COMMAND snowglobe_cli solve ${PROJECT_SOURCE_D
 set_tests_properties(cli.solve_bad_input PROPERTIES WILL_FAIL TRUE LABELS cli)
 add_test(NAME cli.delaunay_missing_file COMMAND snowglobe_cli delaunay /nonexistent.xyz)
 set_tests_properties(cli.delaunay_missing_file PROPERTIES WILL_FAIL TRUE LABELS cli)
+endif()
+if(TARGET snowglobe_cli)
+add_test(NAME cli.mesh COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy liteng --rho 1.4 --check)
+set_tests_properties(cli.mesh PROPERTIES PASS_REGULAR_EXPRESSION "bounds      met" LABELS cli)
+add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
+set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
+add_test(NAME cli.mesh_bad_number COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --rho 1.4x)
+set_tests_properties(cli.mesh_bad_number PROPERTIES WILL_FAIL TRUE LABELS cli)
 endif()

@@ -188,7 +188,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
                                                   const PoorTet& t, PlacementObjective objective,
-                                                  double sigma_bar, bool forbid) {
+                                                  double sigma_bar, bool forbid, std::size_t max_facets) {
   const auto pick = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
   if (!pick) return std::nullopt;
   const int opp = smallest_facet(t.p.data());
@@ -227,16 +227,39 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   out.torus = torus;
   solver::Problem& pb = out.problem;
   std::map<VertexId, int> site;
-  std::map<std::array<VertexId, 3>, int> faces;
+  // Each face of a member tet, with the tets on its two sides.
+  std::map<std::array<VertexId, 3>, std::array<TetId, 2>> faces;
   for (TetId c : members) {
     const VertexId* v = mesh.vertices(c);
     for (int i = 0; i < 4; ++i) site.emplace(v[i], 0);
     for (int f = 0; f < 4; ++f) {
       std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
       std::sort(key.begin(), key.end());
-      faces.emplace(key, 0);
+      faces.emplace(key, std::array<TetId, 2>{c, core::tet_of(mesh.neighbors(c)[f])});
     }
   }
+  // A face becomes a face of x's star only when x conflicts with exactly one of its two
+  // tets. It cannot for any x of the search region when both circumballs contain the
+  // picking ball, or when neither meets the region (a ghost tet never conflicts with a
+  // point inside the domain).
+  auto can_bound_cavity = [&](const std::array<TetId, 2>& sides) {
+    bool all_contain = true, any_meets = false;
+    for (TetId u : sides) {
+      if (mesh.is_ghost(u)) {
+        all_contain = false;
+        continue;
+      }
+      const VertexId* v = mesh.vertices(u);
+      double cu[3];
+      if (!circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cu)) return true;
+      const double ru = dist(cu, mesh.point(v[0]));
+      const double reach = dist(cu, pick->centre.data()) + pick->radius;
+      if (!(reach < ru * (1 - 1e-9))) all_contain = false;
+      if (balls_meet(cu, ru, pick->centre.data(), pick->radius) && balls_meet(cu, ru, globe->centre.data(), globe->radius))
+        any_meets = true;
+    }
+    return any_meets && !all_contain;
+  };
   if (objective == PlacementObjective::Distance)
     for (auto& [v, idx] : site) {
       const double* p = mesh.point(v);
@@ -246,7 +269,12 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   const int g = pb.add_ball(globe->centre, globe->radius);
   const int pk = pb.add_ball(pick->centre, pick->radius);
   std::vector<int> region = {pb.inside(g), pb.inside(pk)};
-  for (const auto& [key, unused] : faces) {
+  std::vector<std::pair<double, ForbiddenRegion>> kept;
+  for (const auto& [key, sides] : faces) {
+    if (!can_bound_cavity(sides)) {
+      ++out.forbidden_dropped;
+      continue;
+    }
     const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
     const double sig = objective == PlacementObjective::Distance ? sigma_bar : params.sigma_bar;
     const auto fr = forbidden_region(a, b, c, params.rho_bar, sig > 0 ? sig : params.sigma_bar);
@@ -254,7 +282,10 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     // Does the region (B+ ∪ B-) ∩ slab meet the search region (inside both balls)?
     const double off = std::fabs(fr->normal[0] * pick->centre[0] + fr->normal[1] * pick->centre[1] +
                                  fr->normal[2] * pick->centre[2] - fr->offset);
-    const bool slab_meets = off <= (fr->half_width + pick->radius) * (1 + 1e-9);
+    const double off_globe = std::fabs(fr->normal[0] * globe->centre[0] + fr->normal[1] * globe->centre[1] +
+                                       fr->normal[2] * globe->centre[2] - fr->offset);
+    const bool slab_meets = off <= (fr->half_width + pick->radius) * (1 + 1e-9) &&
+                            off_globe <= (fr->half_width + globe->radius) * (1 + 1e-9);
     const bool balls = (balls_meet(fr->plus.centre.data(), fr->plus.radius, pick->centre.data(), pick->radius) ||
                         balls_meet(fr->minus.centre.data(), fr->minus.radius, pick->centre.data(), pick->radius)) &&
                        (balls_meet(fr->plus.centre.data(), fr->plus.radius, globe->centre.data(), globe->radius) ||
@@ -263,14 +294,23 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       ++out.forbidden_dropped;
       continue;
     }
+    kept.push_back({off, *fr});
+  }
+  // Nearest the picking centre first (a stable order: faces were visited by vertex ids).
+  std::stable_sort(kept.begin(), kept.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  if (kept.size() > max_facets) {
+    out.forbidden_dropped += kept.size() - max_facets;
+    kept.resize(max_facets);
+  }
+  for (const auto& [unused, fr] : kept) {
     ++out.facets;
     if (objective == PlacementObjective::Angle) {
       // area / (3 l^3) * dist: with the unit normal, the weight is area / (3 l^3).
-      const double l = fr->shortest_edge;
-      pb.add_weighted_plane(fr->normal, fr->offset, fr->area / (3.0 * l * l * l));
+      const double l = fr.shortest_edge;
+      pb.add_weighted_plane(fr.normal, fr.offset, fr.area / (3.0 * l * l * l));
     } else if (forbid) {
-      const int node = pb.forbidden_region(fr->plus.centre, fr->plus.radius, fr->minus.centre, fr->minus.radius,
-                                           fr->normal, fr->offset, fr->half_width);
+      const int node = pb.forbidden_region(fr.plus.centre, fr.plus.radius, fr.minus.centre, fr.minus.radius,
+                                           fr.normal, fr.offset, fr.half_width);
       region.push_back(pb.negation(node));
     }
   }

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <random>
@@ -64,7 +65,8 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // region; with forbid they are subtracted from it (distance maximisation, strategy 4),
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
 // plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
-// measured with l_g. Empty when the tet has neither snow globe nor (with the fallback) a
+// measured with l_g. max_facets keeps only that many facets, those whose planes pass
+// nearest the picking centre (tests use it to make brute force affordable). Empty when the tet has neither snow globe nor (with the fallback) a
 // meridian ball, or no picking region.
 struct PlacementProblem {
   solver::Problem problem;
@@ -75,6 +77,7 @@ struct PlacementProblem {
 enum class PlacementObjective : std::uint8_t { Distance, Angle };
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
                                                   const PoorTet& t, PlacementObjective objective,
-                                                  double sigma_bar, bool forbid);
+                                                  double sigma_bar, bool forbid,
+                                                  std::size_t max_facets = std::numeric_limits<std::size_t>::max());
 
 }  // namespace snowglobe::refine

@@ -1,0 +1,452 @@
+// The refinement engine (issue 5): termination, the quality bounds, Delaunay validity
+// (after refinement, and after every insertion in a debug run), the picking-region and
+// ordering properties read back from the event log, and the snow-globe placement
+// against the brute-force optimizer.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/core/validity.hpp>
+#include <snowglobe/refine/construction.hpp>
+#include <snowglobe/refine/refiner.hpp>
+#include <snowglobe/refine/strategy.hpp>
+#include <snowglobe/solver/kkt_enumerator.hpp>
+
+#include "support/random.hpp"
+
+namespace sc = snowglobe::core;
+namespace sr = snowglobe::refine;
+namespace ss = snowglobe::solver;
+namespace st = snowglobe::testing;
+
+namespace {
+
+// A box [0,sx]x[0,sy]x[0,sz] (its corners) and n random interior points.
+std::vector<double> box_points(std::size_t n, std::uint64_t seed, double sx = 1, double sy = 1, double sz = 1) {
+  std::vector<double> xyz;
+  for (int i = 0; i < 8; ++i) {
+    xyz.push_back((i & 1) ? sx : 0);
+    xyz.push_back((i & 2) ? sy : 0);
+    xyz.push_back((i & 4) ? sz : 0);
+  }
+  st::Rng rng(seed);
+  for (std::size_t i = 0; i < n; ++i) {
+    xyz.push_back(rng.uniform(0, sx));
+    xyz.push_back(rng.uniform(0, sy));
+    xyz.push_back(rng.uniform(0, sz));
+  }
+  return xyz;
+}
+
+bool is_picking_branch(sr::Branch b) {
+  return b == sr::Branch::PickingRandom || b == sr::Branch::PickingBestRandom || b == sr::Branch::SnowGlobe ||
+         b == sr::Branch::SnowGlobeRelaxed || b == sr::Branch::SnowGlobeUnforbidden || b == sr::Branch::Torus;
+}
+
+// The event-log properties of issue 5.
+void check_log(const sr::EventLog& log, const sr::RefineParams& params) {
+  // Picking region: a point placed in it is at least gamma * l from every vertex.
+  std::size_t picked = 0;
+  for (const sr::InsertionEvent& e : log) {
+    if (!is_picking_branch(e.branch)) continue;
+    ++picked;
+    ASSERT_GE(e.nearest, params.gamma * e.key * (1 - 1e-9)) << "vertex " << e.vertex << " (" << sr::branch_name(e.branch)
+                                                             << ") is closer than the shortest edge";
+  }
+  // Ordering: the queue is a min-heap on the shortest edge, so each processed key is at
+  // least the smaller of the previous processed key and every key queued since.
+  double floor = std::numeric_limits<double>::infinity();  // min(previous key, keys pushed since)
+  bool first = true;
+  for (const sr::InsertionEvent& e : log) {
+    const bool tet_event = e.branch != sr::Branch::SegmentSplit && e.branch != sr::Branch::FacetSplit;
+    if (tet_event) {
+      if (!first) {
+        ASSERT_GE(e.key, floor) << "vertex " << e.vertex << " processed out of queue order";
+      }
+      first = false;
+      floor = e.key;
+    }
+    floor = std::min(floor, e.min_pushed_key);
+  }
+  if (params.strategy != sr::StrategyKind::Circumcenter && params.strategy != sr::StrategyKind::OffCenter) {
+    EXPECT_GT(picked, 0u);
+  }
+}
+
+void check_inside_box(const sc::Delaunay& dt, double sx, double sy, double sz) {
+  for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+    if (!dt.in_mesh(v)) continue;
+    const double* p = dt.point(v);
+    ASSERT_TRUE(p[0] >= 0 && p[0] <= sx && p[1] >= 0 && p[1] <= sy && p[2] >= 0 && p[2] <= sz)
+        << "vertex " << v << " left the domain: " << p[0] << " " << p[1] << " " << p[2];
+  }
+}
+
+struct Case {
+  sr::StrategyKind strategy;
+  double rho;
+  std::size_t points;
+};
+
+class EveryStrategy : public ::testing::TestWithParam<Case> {};
+
+}  // namespace
+
+TEST_P(EveryStrategy, MeetsTheBoundsAndStaysDelaunay) {
+  const Case c = GetParam();
+  const std::uint64_t seed = st::test_seed(11);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(static_cast<std::size_t>(st::scaled(static_cast<long>(c.points))), seed));
+  sr::RefineParams params;
+  params.strategy = c.strategy;
+  params.rho_bar = c.rho;
+  params.sigma_bar = 0.02;
+  sr::EventLog log;
+  const sr::RefineResult r = sr::refine(dt, params, &log);
+  ASSERT_FALSE(r.budget_exhausted);
+  EXPECT_GT(r.stats.steiner, 0u);
+  EXPECT_EQ(r.quality.poor_rho, 0u) << "max rho " << r.quality.max_rho;
+  const bool removes_slivers = c.strategy != sr::StrategyKind::Circumcenter && c.strategy != sr::StrategyKind::OffCenter;
+  if (removes_slivers) {
+    EXPECT_EQ(r.quality.slivers, 0u) << "min sigma " << r.quality.min_sigma;
+  }
+  EXPECT_EQ(r.stats.boundary_splits_refused, 0u);
+  EXPECT_EQ(r.stats.unfixable, 0u);
+  EXPECT_EQ(log.size(), r.stats.steiner);
+  const sc::ValidityReport report = sc::check_validity(dt);
+  ASSERT_TRUE(report.valid()) << report.summary();
+  check_inside_box(dt, 1, 1, 1);
+  check_log(log, params);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cube, EveryStrategy,
+                         ::testing::Values(Case{sr::StrategyKind::Circumcenter, 1.2, 400},
+                                           Case{sr::StrategyKind::OffCenter, 1.2, 400},
+                                           Case{sr::StrategyKind::LiTeng, 1.4, 200},
+                                           Case{sr::StrategyKind::SnowGlobeDistance, 1.6, 30},
+                                           Case{sr::StrategyKind::SnowGlobeAngle, 1.6, 30}),
+                         [](const ::testing::TestParamInfo<Case>& param_info) {
+                           std::string name = sr::strategy_name(param_info.param.strategy);
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
+
+TEST(Refiner, ValidAfterEveryInsertionInDebugMode) {
+  for (sr::StrategyKind k : {sr::StrategyKind::Circumcenter, sr::StrategyKind::SnowGlobeDistance}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(10, st::test_seed(5)));
+    sr::RefineParams params;
+    params.strategy = k;
+    params.rho_bar = 2.0;
+    params.debug_checks = true;  // the kernel throws std::logic_error on the first invalid state
+    const sr::RefineResult r = sr::refine(dt, params);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_GT(r.stats.steiner, 0u);
+  }
+}
+
+TEST(Refiner, Deterministic) {
+  std::vector<std::size_t> sizes;
+  for (int run = 0; run < 2; ++run) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(100, 3));
+    sr::RefineParams params;
+    params.strategy = sr::StrategyKind::LiTeng;
+    const sr::RefineResult r = sr::refine(dt, params);
+    sizes.push_back(r.quality.tets);
+    sizes.push_back(r.quality.vertices);
+  }
+  EXPECT_EQ(sizes[0], sizes[2]);
+  EXPECT_EQ(sizes[1], sizes[3]);
+}
+
+TEST(Refiner, MaximumVolumeAndSizeField) {
+  sc::Delaunay dt;
+  dt.insert_range(box_points(0, 1, 2, 1, 1));
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::Circumcenter;
+  params.max_volume = 0.002;
+  sr::RefineResult r = sr::refine(dt, params);
+  ASSERT_FALSE(r.budget_exhausted);
+  dt.for_each_finite_tet([&](sc::TetId t) {
+    const sc::VertexId* v = dt.vertices(t);
+    const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    EXPECT_LE(q.volume, params.max_volume);
+  });
+  check_inside_box(dt, 2, 1, 1);
+
+  // A graded size field: fine near the origin.
+  sc::Delaunay graded;
+  graded.insert_range(box_points(0, 1));
+  sr::RefineParams p2;
+  p2.strategy = sr::StrategyKind::OffCenter;
+  p2.size_field = [](const double* x) { return 0.05 + 0.3 * std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]); };
+  r = sr::refine(graded, p2);
+  ASSERT_FALSE(r.budget_exhausted);
+  EXPECT_EQ(r.quality.poor_rho, 0u);
+  graded.for_each_finite_tet([&](sc::TetId t) {
+    const sc::VertexId* v = graded.vertices(t);
+    double c[3];
+    ASSERT_TRUE(sr::circumcenter(graded.point(v[0]), graded.point(v[1]), graded.point(v[2]), graded.point(v[3]), c));
+    const double R = std::sqrt((c[0] - graded.point(v[0])[0]) * (c[0] - graded.point(v[0])[0]) +
+                               (c[1] - graded.point(v[0])[1]) * (c[1] - graded.point(v[0])[1]) +
+                               (c[2] - graded.point(v[0])[2]) * (c[2] - graded.point(v[0])[2]));
+    EXPECT_LE(R, p2.size_field(c) * (1 + 1e-12));
+  });
+  EXPECT_TRUE(sc::check_validity(graded).valid());
+}
+
+TEST(Refiner, DegenerateLatticeInput) {
+  // A 5x5x5 lattice: every cell cospherical, resolved by the perturbation.
+  std::vector<double> xyz;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j)
+      for (int k = 0; k < 5; ++k) xyz.insert(xyz.end(), {i * 0.25, j * 0.25, k * 0.25});
+  for (sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::SnowGlobeDistance}) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.strategy = kind;
+    params.rho_bar = 1.5;
+    const sr::RefineResult r = sr::refine(dt, params);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    check_inside_box(dt, 1, 1, 1);
+  }
+}
+
+TEST(Refiner, GradedClusterInput) {
+  std::vector<double> xyz = box_points(50, st::test_seed(8));
+  st::Rng rng(99);
+  for (int i = 0; i < 200; ++i)
+    for (int k = 0; k < 3; ++k) xyz.push_back(0.3 + 0.05 * rng.uniform());
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::LiTeng;
+  sr::EventLog log;
+  const sr::RefineResult r = sr::refine(dt, params, &log);
+  EXPECT_FALSE(r.budget_exhausted);
+  EXPECT_EQ(r.quality.poor_rho, 0u);
+  EXPECT_EQ(r.quality.slivers, 0u);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+  check_log(log, params);
+}
+
+TEST(Refiner, GeneralConvexHullTerminates) {
+  // A rotated box: its facets are not axis-parallel, so boundary points can rarely be
+  // placed exactly on them; the engine refuses those splits, counts them, and stops.
+  std::vector<double> xyz = box_points(100, st::test_seed(4));
+  const double a = 0.3, ca = std::cos(a), sa = std::sin(a);
+  for (std::size_t i = 0; i < xyz.size(); i += 3) {
+    const double x = xyz[i], y = xyz[i + 1];
+    xyz[i] = ca * x - sa * y, xyz[i + 1] = sa * x + ca * y;
+  }
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::Circumcenter;
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_FALSE(r.budget_exhausted);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+  std::printf("rotated box: %llu boundary splits refused, %zu tets above rho_bar of %zu\n",
+              static_cast<unsigned long long>(r.stats.boundary_splits_refused), r.quality.poor_rho, r.quality.tets);
+}
+
+TEST(Refiner, BudgetStopsTheLoop) {
+  sc::Delaunay dt;
+  dt.insert_range(box_points(100, 2));
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::Circumcenter;
+  params.max_steiner = 10;
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_TRUE(r.budget_exhausted);
+  EXPECT_EQ(r.stats.steiner, 10u);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+}
+
+TEST(Refiner, RejectsBadParameters) {
+  sc::Delaunay dt;
+  dt.insert_range(box_points(5, 1));
+  auto with = [](auto f) {
+    sr::RefineParams p;
+    f(p);
+    return p;
+  };
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.rho_bar = 0.5; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.sigma_bar = -1; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 0; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.use_delta = true, p.delta = 1.5; })), std::invalid_argument);
+  EXPECT_THROW(sr::parse_strategy("bogus"), std::invalid_argument);
+  sc::Delaunay empty;
+  EXPECT_THROW(sr::refine(empty, sr::RefineParams{}), sc::DegenerateInputError);
+}
+
+namespace {
+// Wraps the snow-globe strategy: on sampled insertions, solves the same placement
+// problem by brute force and compares with the branch-and-bound answer.
+class Comparing final : public sr::SteinerStrategy {
+ public:
+  explicit Comparing(sr::StrategyKind kind) : inner_(sr::make_strategy(kind)), kind_(kind) {}
+  const char* name() const noexcept override { return "comparing"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const auto objective = kind_ == sr::StrategyKind::SnowGlobeAngle ? sr::PlacementObjective::Angle
+                                                                     : sr::PlacementObjective::Distance;
+    // Every other insertion: the problem without forbidden regions, and with the three
+    // nearest the picking centre (each region brings four primitives: brute force on
+    // all of them, C(200, 4) combinations, would take minutes per problem).
+    if (calls_++ % 2 == 0)
+      for (bool forbid : {true, false}) {
+        auto pp = sr::placement_problem(ctx.mesh, ctx.params, t, objective, ctx.params.sigma_bar, forbid, 3);
+        if (!pp) continue;
+        const ss::Problem& pb = pp->problem;
+        const std::size_t size = pb.sites().size() + pb.weighted_planes().size() + pb.primitives().size();
+        if (size > 45) continue;
+        const ss::SolverResult fast = ss::solve_branch_and_bound(pb);
+        const ss::SolverResult brute = ss::solve_brute_force(pb);
+        EXPECT_EQ(fast.status, brute.status);
+        if (fast.status == ss::SolverResult::Status::Optimal && brute.status == fast.status) {
+          EXPECT_LE(fast.value_lo, brute.value_hi) << "instance " << compared;
+          EXPECT_LE(brute.value_lo, fast.value_hi) << "instance " << compared;
+        }
+        ++compared;
+        with_forbidden += forbid && pp->facets > 0;
+      }
+    return inner_->place(ctx, t);
+  }
+  int compared = 0, with_forbidden = 0;
+
+ private:
+  int calls_ = 0;
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+  sr::StrategyKind kind_;
+};
+}  // namespace
+
+TEST(Refiner, SnowGlobePlacementEqualsBruteForce) {
+  for (sr::StrategyKind kind : {sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(12, st::test_seed(21)));
+    sr::RefineParams params;
+    params.rho_bar = 2.0;
+    Comparing strategy(kind);
+    const sr::RefineResult r = sr::refine(dt, params, strategy);
+    EXPECT_FALSE(r.budget_exhausted);
+    std::printf("%s: %d placements compared with brute force, %d with forbidden regions\n", sr::strategy_name(kind),
+                strategy.compared, strategy.with_forbidden);
+    EXPECT_GE(strategy.compared, 10) << "too few small placement problems to compare";
+    EXPECT_GE(strategy.with_forbidden, 2);
+  }
+}
+
+// --- The constructions -----------------------------------------------------------------
+
+TEST(Construction, SnowGlobePassesThroughTheSmallestFacet) {
+  st::Rng rng(st::test_seed(31));
+  int built = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    sr::Point3 p[4];
+    for (auto& q : p)
+      for (double& x : q) x = rng.uniform(-1, 1);
+    const int opp = sr::smallest_facet(p);
+    const double rho = 1.4;
+    const auto ball = sr::snow_globe(p, opp, rho);
+    // The facet holds the shortest edge.
+    const sr::TetQuality q = sr::tet_quality(p[0].data(), p[1].data(), p[2].data(), p[3].data());
+    const int e = q.shortest_edge_index;
+    EXPECT_NE(sr::kTetEdges[e][0], opp);
+    EXPECT_NE(sr::kTetEdges[e][1], opp);
+    if (!ball) continue;
+    ++built;
+    EXPECT_NEAR(ball->radius, rho * q.shortest_edge, 1e-12);
+    for (int s = 0; s < 4; ++s) {
+      if (s == opp) continue;
+      const double d = std::sqrt(std::pow(ball->centre[0] - p[s][0], 2) + std::pow(ball->centre[1] - p[s][1], 2) +
+                                 std::pow(ball->centre[2] - p[s][2], 2));
+      EXPECT_NEAR(d, ball->radius, 1e-9 * (1 + ball->radius));
+    }
+  }
+  EXPECT_GT(built, 100);
+}
+
+TEST(Construction, ForbiddenRegionIsWhereSliversForm) {
+  // Sample points: inside the forbidden region of g exactly when the tet (g, x) has
+  // circumradius < rho_bar * l_g and volume < sigma_bar * l_g^3 (away from the boundary).
+  st::Rng rng(st::test_seed(32));
+  const double a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {0.4, 0.9, 0};
+  const double rho = 1.4, sigma = 0.05;
+  const auto fr = sr::forbidden_region(a, b, c, rho, sigma);
+  ASSERT_TRUE(fr);
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double x[3] = {rng.uniform(-1, 2), rng.uniform(-1, 2), rng.uniform(-0.3, 0.3)};
+    auto in_ball = [&](const sr::Ball& B) {
+      return std::pow(x[0] - B.centre[0], 2) + std::pow(x[1] - B.centre[1], 2) + std::pow(x[2] - B.centre[2], 2) <
+             B.radius * B.radius;
+    };
+    const double dist = fr->normal[0] * x[0] + fr->normal[1] * x[1] + fr->normal[2] * x[2] - fr->offset;
+    const bool predicted = (in_ball(fr->plus) != in_ball(fr->minus)) && std::fabs(dist) < fr->half_width;
+    double cc[3];
+    if (!sr::circumcenter(a, b, c, x, cc)) continue;
+    const double R = std::sqrt(cc[0] * cc[0] + cc[1] * cc[1] + cc[2] * cc[2]);
+    const double lg = 0.9848857801796104;  // |ac|, the shortest edge of g
+    const double vol = std::fabs(sr::tet_quality(a, b, c, x).volume);
+    const double margin_r = std::fabs(R - rho * lg), margin_v = std::fabs(vol - sigma * lg * lg * lg);
+    if (margin_r < 1e-6 || margin_v < 1e-9) continue;
+    const bool actual = R < rho * lg && vol < sigma * lg * lg * lg;
+    EXPECT_EQ(predicted, actual) << x[0] << " " << x[1] << " " << x[2];
+    inside += actual;
+  }
+  EXPECT_GT(inside, 100);
+}
+
+TEST(Construction, SpindleTorusIsTheAngleLocus) {
+  st::Rng rng(st::test_seed(33));
+  const double a[3] = {0.1, -0.2, 0.3}, b[3] = {0.8, 0.4, -0.1};
+  const double rho = 1.4;
+  const sr::SpindleTorus torus = sr::spindle_torus(a, b, rho);
+  const double theta = std::asin(1.0 / (2 * rho));
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double x[3] = {rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2)};
+    double u[3], v[3];
+    for (int k = 0; k < 3; ++k) u[k] = a[k] - x[k], v[k] = b[k] - x[k];
+    const double angle = std::acos((u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) /
+                                   std::sqrt((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])));
+    if (std::fabs(angle - theta) < 1e-6) continue;
+    EXPECT_EQ(sr::inside_spindle_torus(torus, x), angle > theta);
+    inside += angle > theta;
+    // The meridian ball towards x lies inside the torus and holds x when the torus does.
+    const auto ball = sr::torus_meridian_ball(torus, x);
+    ASSERT_TRUE(ball);
+    const double d2 = std::pow(x[0] - ball->centre[0], 2) + std::pow(x[1] - ball->centre[1], 2) + std::pow(x[2] - ball->centre[2], 2);
+    if (std::fabs(std::sqrt(d2) - ball->radius) > 1e-9) {
+      EXPECT_EQ(d2 < ball->radius * ball->radius, angle > theta);
+    }
+  }
+  EXPECT_GT(inside, 1000);
+}
+
+TEST(Construction, PickingRegionKeepsItsDistance) {
+  st::Rng rng(st::test_seed(34));
+  for (int trial = 0; trial < 500; ++trial) {
+    sr::Point3 p[4];
+    for (auto& q : p)
+      for (double& x : q) x = rng.uniform(-1, 1);
+    const auto ball = sr::picking_region(p, 1.0, false, 0.5);
+    if (!ball) continue;
+    const sr::TetQuality q = sr::tet_quality(p[0].data(), p[1].data(), p[2].data(), p[3].data());
+    for (const auto& v : p) {
+      const double d = std::sqrt(std::pow(ball->centre[0] - v[0], 2) + std::pow(ball->centre[1] - v[1], 2) +
+                                 std::pow(ball->centre[2] - v[2], 2));
+      EXPECT_GE(d - ball->radius, q.shortest_edge * (1 - 1e-9));
+    }
+  }
+}
