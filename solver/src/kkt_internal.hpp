@@ -403,7 +403,7 @@ inline int bounding_ball(const Problem& p, int node) {
 class Enumerator {
  public:
   Enumerator(const Problem& p, const SolverOptions& o, int bounding)
-      : pr_(p), opt_(o), din_(make_inputs<DI>(p)), qin_(make_inputs<Rational>(p)) {
+      : pr_(p), opt_(o), din_(make_inputs<DI>(p)) {
     const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
     bound_ = {b.v, b.s};
   }
@@ -479,12 +479,12 @@ class Enumerator {
   }
   std::pair<Rational, Rational> score_exact(const Exact& x, const std::vector<int>& K, unsigned signs) const {
     const auto I = static_cast<std::size_t>(K[0]);
-    if (qin_.planes) {
+    if (qin().planes) {
       const Rational s = side(signs, 0, Rational(1));
-      return quadratic_at(x, 0, {s * qin_.N[I][0], s * qin_.N[I][1], s * qin_.N[I][2]}, -s * qin_.Nd[I]);
+      return quadratic_at(x, 0, {s * qin().N[I][0], s * qin().N[I][1], s * qin().N[I][2]}, -s * qin().Nd[I]);
     }
-    const V3<Rational>& p0 = qin_.P[I];
-    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin_.P2[I]);
+    const V3<Rational>& p0 = qin().P[I];
+    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin().P2[I]);
   }
 
   // Whether the active functions are the minimum at x (score = their common value).
@@ -510,20 +510,44 @@ class Enumerator {
     }
     return Sgn::Pos;
   }
-  bool minimal_exact(const Exact& x, const std::vector<int>& K, const std::pair<Rational, Rational>& score) const {
+  // Double-interval enclosures of an exact point X + Y sqrt(D) and of a value u + v sqrt(D)
+  // (through MPFR at 128 bits, then outward to doubles).
+  static DI enclose(const std::pair<Rational, Rational>& uv, const Rational& D) {
+    const MpfrInterval m = MpfrInterval(uv.first, 128) + MpfrInterval(uv.second, 128) * sqrt(MpfrInterval(D, 128));
+    return DI(m.lo_double(), m.hi_double());
+  }
+  static V3<DI> enclose(const Exact& x) {
+    V3<DI> out;
+    for (std::size_t k = 0; k < 3; ++k) out[k] = enclose({x.X[k], x.Y[k]}, x.D);
+    return out;
+  }
+  // Whether the active functions are the minimum at the exact point x, each other
+  // function compared in intervals first and exactly only when they cannot tell.
+  bool minimal_mixed(const Exact& x, const V3<DI>& xi, const std::vector<int>& K,
+                     const std::pair<Rational, Rational>& score, const DI& score_i) const {
+    auto in_K = [&](std::size_t i) { return std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end(); };
     const auto& [su, sv] = score;
-    if (!qin_.planes) {
-      const V3<Rational>& p0 = qin_.P[static_cast<std::size_t>(K[0])];
-      for (std::size_t i = 0; i < qin_.P.size(); ++i) {
-        const V3<Rational> beta = {2 * (p0[0] - qin_.P[i][0]), 2 * (p0[1] - qin_.P[i][1]), 2 * (p0[2] - qin_.P[i][2])};
-        const auto [u, v] = quadratic_at(x, 0, beta, qin_.P2[i] - qin_.P2[static_cast<std::size_t>(K[0])]);
+    if (!din_.planes) {
+      const auto k0 = static_cast<std::size_t>(K[0]);
+      const V3<Rational>& p0 = qin().P[k0];
+      for (std::size_t i = 0; i < din_.P.size(); ++i) {
+        if (in_K(i)) continue;
+        const Sgn sg = sgn(dot(sub(xi, din_.P[i]), sub(xi, din_.P[i])) - score_i);
+        if (sg == Sgn::Pos) continue;
+        if (sg == Sgn::Neg) return false;
+        const V3<Rational> beta = {2 * (p0[0] - qin().P[i][0]), 2 * (p0[1] - qin().P[i][1]), 2 * (p0[2] - qin().P[i][2])};
+        const auto [u, v] = quadratic_at(x, 0, beta, qin().P2[i] - qin().P2[k0]);
         if (sign_with_root(u, v, x.D) < 0) return false;
       }
       return true;
     }
     if (sign_with_root(su, sv, x.D) < 0) return false;
-    for (std::size_t j = 0; j < qin_.N.size(); ++j) {
-      const auto [au, av] = quadratic_at(x, 0, qin_.N[j], -qin_.Nd[j]);
+    for (std::size_t j = 0; j < din_.N.size(); ++j) {
+      if (in_K(j)) continue;
+      const DI a = dot(din_.N[j], xi) - din_.Nd[j];
+      if (sgn(a - score_i) == Sgn::Pos || sgn(-a - score_i) == Sgn::Pos) continue;
+      if (sgn(a - score_i) == Sgn::Neg && sgn(-a - score_i) == Sgn::Neg) return false;
+      const auto [au, av] = quadratic_at(x, 0, qin().N[j], -qin().Nd[j]);
       if (sign_with_root(au - su, av - sv, x.D) < 0 && sign_with_root(-au - su, -av - sv, x.D) < 0) return false;
     }
     return true;
@@ -557,8 +581,11 @@ class Enumerator {
     std::vector<Decided> keep;
     for (std::size_t b = 0; b < cands->size(); ++b) {
       const V3<DI>& x = (*cands)[b];
-      // Minimality first: most candidates are nearer some other function, a cheap rejection.
+      // A candidate certainly below the incumbent can be neither the optimum nor a tie,
+      // whatever its feasibility: drop it before any decision that might need exactness.
       const DI score = score_interval(x, K, signs);
+      if (best_.found && score.hi() < best_.score.lo()) continue;
+      // Minimality next: most candidates are nearer some other function, a cheap rejection.
       const Sgn minimal = minimal_interval(x, K, score);
       if (minimal == Sgn::Unknown) return false;
       if (minimal == Sgn::Neg) continue;
@@ -588,37 +615,49 @@ class Enumerator {
   }
 
   void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
-    const Solved<Rational> s = solve_linear(qin_, K, M, bound_, signs);
+    const Solved<Rational> s = solve_linear(qin(), K, M, bound_, signs);
     if (s.kind != Solved<Rational>::Point && s.kind != Solved<Rational>::Line) {
       ++stats.degenerate;
       return;
     }
-    const std::vector<Exact> cands = exact_candidates(s, qin_);
+    const std::vector<Exact> cands = exact_candidates(s, qin());
     for (std::size_t b = 0; b < cands.size(); ++b) {
       ++stats.candidates;
       const Exact& x = cands[b];
-      std::vector<int> primitive_signs(qin_.C.size());
-      for (std::size_t j = 0; j < qin_.C.size(); ++j) {
+      // The exact candidate enclosed in double intervals: every sign those decide needs no
+      // rational arithmetic (most of them: the combination escalated for one hard sign).
+      const V3<DI> xi = enclose(x);
+      const auto score = score_exact(x, K, signs);
+      const DI score_i = enclose(score, x.D);
+      if (best_.found && score_i.hi() < best_.score.lo()) continue;  // cannot be the optimum nor a tie
+      if (!minimal_mixed(x, xi, K, score, score_i)) continue;
+      std::vector<int> primitive_signs(qin().C.size());
+      for (std::size_t j = 0; j < qin().C.size(); ++j) {
+        if (std::find(M.begin(), M.end(), static_cast<int>(j)) == M.end()) {
+          const DI g = din_.ball[j] ? dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
+                                    : dot(din_.C[j], xi) - din_.Cterm[j];
+          const Sgn sg = sgn(g);
+          if (sg == Sgn::Pos || sg == Sgn::Neg) {
+            primitive_signs[j] = as_int(sg);
+            continue;
+          }
+        }
         Rational alpha = 0, gamma;
         V3<Rational> beta;
-        if (qin_.ball[j]) {
+        if (qin().ball[j]) {
           alpha = 1;
-          beta = {-2 * qin_.C[j][0], -2 * qin_.C[j][1], -2 * qin_.C[j][2]};
-          gamma = qin_.Cterm[j];
+          beta = {-2 * qin().C[j][0], -2 * qin().C[j][1], -2 * qin().C[j][2]};
+          gamma = qin().Cterm[j];
         } else {
-          beta = qin_.C[j];
-          gamma = -qin_.Cterm[j];
+          beta = qin().C[j];
+          gamma = -qin().Cterm[j];
         }
         const auto [u, v] = quadratic_at(x, alpha, beta, gamma);
         primitive_signs[j] = sign_with_root(u, v, x.D);
       }
       if (!pr_.contains(primitive_signs)) continue;
-      const auto score = score_exact(x, K, signs);
-      if (!minimal_exact(x, K, score)) continue;
       ++stats.feasible;
       const auto& [tu, tv] = score;
-      const MpfrInterval sm = MpfrInterval(tu, 128) + MpfrInterval(tv, 128) * sqrt(MpfrInterval(x.D, 128));
-      const DI score_i(sm.lo_double(), sm.hi_double());
       if (!best_.found) {
         set_best(K, M, signs, static_cast<int>(b), score_i, x);
         continue;
@@ -656,7 +695,7 @@ class Enumerator {
 
   const Exact& best_exact() {
     if (!best_.exact)
-      best_.exact = exact_candidates(solve_linear(qin_, best_.K, best_.M, bound_, best_.signs), qin_)
+      best_.exact = exact_candidates(solve_linear(qin(), best_.K, best_.M, bound_, best_.signs), qin())
           [static_cast<std::size_t>(best_.branch)];
     return *best_.exact;
   }
@@ -664,7 +703,13 @@ class Enumerator {
   const Problem& pr_;
   SolverOptions opt_;
   Inputs<DI> din_;
-  Inputs<Rational> qin_;
+  // The exact inputs, built on first use: most solves never leave the intervals, and
+  // converting every input to rationals would cost more than the whole interval pass.
+  const Inputs<Rational>& qin() const {
+    if (!qin_) qin_ = make_inputs<Rational>(pr_);
+    return *qin_;
+  }
+  mutable std::optional<Inputs<Rational>> qin_;
   Bound bound_;
   Best best_;
   std::vector<int> signs_;  // scratch
