@@ -24,3 +24,12 @@ if(SNOWGLOBE_WITH_CGAL)
 endif()
 
 snowglobe_add_benchmark(bench_solver solver/bench_solver.cpp)
+
+# The refinement table (issue 5): a plain program (each row is one long run, not a
+# micro-benchmark), smoke-tested like the others.
+add_executable(bench_refine refine/bench_refine.cpp)
+target_link_libraries(bench_refine PRIVATE snowglobe::snowglobe)
+snowglobe_set_warnings(bench_refine)
+snowglobe_strict_fp(bench_refine)
+add_test(NAME bench_refine.smoke COMMAND bench_refine)
+set_tests_properties(bench_refine.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)

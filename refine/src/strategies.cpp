@@ -266,9 +266,14 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       idx = pb.add_site({p[0], p[1], p[2]});
     }
 
-  const int g = pb.add_ball(globe->centre, globe->radius);
-  const int pk = pb.add_ball(pick->centre, pick->radius);
-  std::vector<int> region = {pb.inside(g), pb.inside(pk)};
+  // The smaller ball first: the solver's branch and bound starts from the first ball of
+  // the conjunction.
+  const bool globe_first = globe->radius <= pick->radius;
+  const Ball& first = globe_first ? *globe : *pick;
+  const Ball& second = globe_first ? *pick : *globe;
+  const int b1 = pb.add_ball(first.centre, first.radius);
+  const int b2 = pb.add_ball(second.centre, second.radius);
+  std::vector<int> region = {pb.inside(b1), pb.inside(b2)};
   std::vector<std::pair<double, ForbiddenRegion>> kept;
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {

@@ -1,0 +1,215 @@
+// Refinement benchmark (issue 5): every strategy on the same inputs, with TetGen's -q at
+// the same radius-edge bound on the identical points in the same run, and one table.
+//
+//   bench_refine [--rho R] [--sigma S] [--only NAME] [--no-tetgen]
+//
+// Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
+// volume bound; a box with a dense cluster (graded). SNOWGLOBE_BENCH_SMOKE=1 shrinks
+// them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
+// Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
+// (tetgen -rq<R>), timed together from the outside, once with its default mesh
+// optimisation and once with -O0 (no post-processing, like ours). Its output is read
+// back and measured with the same quality code as ours.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/refine/quality.hpp>
+#include <snowglobe/refine/refiner.hpp>
+
+namespace sc = snowglobe::core;
+namespace sr = snowglobe::refine;
+
+namespace {
+
+struct Input {
+  std::string name;
+  std::vector<double> xyz;
+  double max_volume = 0;
+};
+
+std::vector<double> cube_corners(double s = 1) {
+  std::vector<double> xyz;
+  for (int i = 0; i < 8; ++i) xyz.insert(xyz.end(), {(i & 1) ? s : 0.0, (i & 2) ? s : 0.0, (i & 4) ? s : 0.0});
+  return xyz;
+}
+
+std::vector<Input> inputs(bool smoke) {
+  std::mt19937_64 rng(20261214);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Input> out;
+  Input cube{smoke ? "cube + 100 random" : "cube + 1000 random", cube_corners()};
+  for (int i = 0; i < (smoke ? 100 : 1000); ++i) cube.xyz.insert(cube.xyz.end(), {u(rng), u(rng), u(rng)});
+  out.push_back(cube);
+  Input box{"box, volume bound", cube_corners(), smoke ? 2e-3 : 2e-4};
+  out.push_back(box);
+  Input graded{smoke ? "graded cluster (50)" : "graded cluster (800)", cube_corners()};
+  for (int i = 0; i < (smoke ? 20 : 200); ++i) graded.xyz.insert(graded.xyz.end(), {u(rng), u(rng), u(rng)});
+  std::normal_distribution<double> g(0, 0.03);
+  for (int i = 0; i < (smoke ? 50 : 800); ++i) {
+    double p[3];
+    for (double& x : p) x = std::clamp(0.3 + g(rng), 0.0, 1.0);
+    graded.xyz.insert(graded.xyz.end(), {p[0], p[1], p[2]});
+  }
+  out.push_back(graded);
+  return out;
+}
+
+struct Row {
+  std::string input, method;
+  double seconds = 0;
+  std::size_t vertices = 0, tets = 0;
+  double min_dih = 0, max_dih = 0, max_rho = 0, min_sigma = 0;
+  std::string note;
+};
+
+void print(const Row& r) {
+  std::printf("| %s | %s | %.3f | %zu | %zu | %.2f | %.2f | %.3f | %.4f | %s |\n", r.input.c_str(), r.method.c_str(), r.seconds,
+              r.vertices, r.tets, r.min_dih, r.max_dih, r.max_rho, r.min_sigma, r.note.c_str());
+  std::fflush(stdout);
+}
+
+Row quality_row(const std::vector<double>& pts, const std::vector<std::array<std::size_t, 4>>& tets) {
+  Row r;
+  r.vertices = pts.size() / 3;
+  r.tets = tets.size();
+  r.min_dih = 180, r.min_sigma = INFINITY;
+  for (const auto& t : tets) {
+    const sr::TetQuality q = sr::tet_quality(&pts[3 * t[0]], &pts[3 * t[1]], &pts[3 * t[2]], &pts[3 * t[3]]);
+    r.min_dih = std::min(r.min_dih, q.min_dihedral * 180 / M_PI);
+    r.max_dih = std::max(r.max_dih, q.max_dihedral * 180 / M_PI);
+    r.max_rho = std::max(r.max_rho, q.rho);
+    r.min_sigma = std::min(r.min_sigma, q.sigma);
+  }
+  return r;
+}
+
+// Runs tetgen on the points; false when it is not installed or fails.
+bool run_tetgen(const Input& in, double rho, bool optimise, Row& row) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("snowglobe_bench_tetgen_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path node = dir / "in.node";
+  {
+    std::ofstream f(node);
+    f.precision(17);
+    f << in.xyz.size() / 3 << " 3 0 0\n";
+    for (std::size_t i = 0; i < in.xyz.size() / 3; ++i)
+      f << i + 1 << " " << in.xyz[3 * i] << " " << in.xyz[3 * i + 1] << " " << in.xyz[3 * i + 2] << "\n";
+  }
+  char q[64];
+  std::snprintf(q, sizeof q, "-rq%g", rho);
+  std::string refine = std::string("tetgen -Q ") + q + (in.max_volume > 0 ? "a" + std::to_string(in.max_volume) : "") +
+                       (optimise ? "" : "O0") + " " + (dir / "in.1").string();
+  const std::string cmd = "tetgen -Q " + node.string() + " > /dev/null 2>&1 && " + refine + " > /dev/null 2>&1";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = std::system(cmd.c_str());
+  row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (rc != 0) {
+    fs::remove_all(dir);
+    return false;
+  }
+  std::ifstream fn(dir / "in.2.node"), fe(dir / "in.2.ele");
+  std::size_t n = 0, dim, attrs, marks;
+  fn >> n >> dim >> attrs >> marks;
+  std::vector<double> pts(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t id;
+    fn >> id >> pts[3 * i] >> pts[3 * i + 1] >> pts[3 * i + 2];
+    for (std::size_t a = 0; a < attrs + marks; ++a) {
+      double skip;
+      fn >> skip;
+    }
+  }
+  std::size_t m = 0, per, tattrs;
+  fe >> m >> per >> tattrs;
+  std::vector<std::array<std::size_t, 4>> tets(m);
+  for (auto& t : tets) {
+    std::size_t id;
+    fe >> id >> t[0] >> t[1] >> t[2] >> t[3];
+    for (auto& v : t) --v;  // 1-based
+    for (std::size_t a = 0; a < tattrs + per - 4; ++a) {
+      double skip;
+      fe >> skip;
+    }
+  }
+  fs::remove_all(dir);
+  if (!fn && !fe) return false;
+  const double s = row.seconds;
+  row = quality_row(pts, tets);
+  row.seconds = s;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
+  double rho = 1.4, sigma = 0.02;
+  std::string only;
+  bool tetgen = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--rho" && i + 1 < argc) rho = std::atof(argv[++i]);
+    else if (a == "--sigma" && i + 1 < argc) sigma = std::atof(argv[++i]);
+    else if (a == "--only" && i + 1 < argc) only = argv[++i];
+    else if (a == "--no-tetgen") tetgen = false;
+    else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
+    else {
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--only STRATEGY] [--no-tetgen]\n");
+      return 2;
+    }
+  }
+  std::printf("rho_bar %g, sigma_bar %g%s\n\n", rho, sigma, smoke ? " (smoke inputs)" : "");
+  std::printf("| input | method | seconds | vertices | tets | min dihedral | max dihedral | max rho | min sigma | notes |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  const sr::StrategyKind kinds[] = {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                                    sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle};
+  int failures = 0;
+  for (const Input& in : inputs(smoke)) {
+    for (sr::StrategyKind k : kinds) {
+      if (!only.empty() && only != sr::strategy_name(k)) continue;
+      sc::Delaunay dt;
+      const auto t0 = std::chrono::steady_clock::now();
+      dt.insert_range(in.xyz);
+      sr::RefineParams p;
+      p.strategy = k;
+      p.rho_bar = rho;
+      p.sigma_bar = sigma;
+      p.max_volume = in.max_volume;
+      const sr::RefineResult r = sr::refine(dt, p);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      Row row{in.name, sr::strategy_name(k), s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
+              r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
+      char note[160];
+      std::snprintf(note, sizeof note, "%.0f Steiner/s%s%s", static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
+                    r.quality.poor_rho ? ", rho bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
+      row.note = note;
+      if (r.quality.poor_rho || r.budget_exhausted) ++failures;
+      print(row);
+    }
+    if (tetgen) {
+      for (bool optimise : {true, false}) {
+        Row row;
+        if (run_tetgen(in, rho, optimise, row)) {
+          row.input = in.name;
+          row.method = optimise ? "tetgen -q (default optimisation)" : "tetgen -q -O0";
+          row.note = "process time incl. I/O";
+          print(row);
+        } else {
+          std::printf("| %s | tetgen | not run (not installed?) | | | | | | | |\n", in.name.c_str());
+        }
+      }
+    }
+  }
+  return failures ? 1 : 0;
+}
