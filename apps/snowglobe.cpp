@@ -129,21 +129,24 @@ int run_solve(const std::vector<std::string>& args) {
   const auto& st = r.stats;
   auto report_stats = [&] {
     std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
-                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %llu boxes, %.6f s\n",
+                "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %llu boxes, %llu torus active sets bounded by %llu unresolved boxes, %.6f s\n",
                 static_cast<unsigned long long>(st.combinations), static_cast<unsigned long long>(st.decided_in_double),
                 static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.degenerate),
                 static_cast<unsigned long long>(st.candidates), static_cast<unsigned long long>(st.feasible),
                 static_cast<unsigned long long>(st.exact_comparisons), static_cast<unsigned long long>(st.pruned_surfaces),
-                static_cast<unsigned long long>(st.pruned_sites), static_cast<unsigned long long>(st.boxes), st.seconds);
+                static_cast<unsigned long long>(st.pruned_sites), static_cast<unsigned long long>(st.boxes),
+                static_cast<unsigned long long>(st.unsupported), static_cast<unsigned long long>(st.unresolved_boxes), st.seconds);
   };
   if (r.status != sv::SolverResult::Status::Optimal) {
-    std::printf("status      %s\n", r.status == sv::SolverResult::Status::Infeasible
-                                         ? "empty: no point satisfies the region"
-                                         : "unbounded: the region is not confined to a ball");
+    std::printf("status      %s\n", r.status == sv::SolverResult::Status::Infeasible  ? "empty: no point satisfies the region"
+                                     : r.status == sv::SolverResult::Status::Unbounded ? "unbounded: the region is not confined to a ball"
+                                                                                       : "undecided: no feasible point found, "
+                                                                                         "and the torus surface leaves boxes unresolved");
     report_stats();
     return 4;
   }
-  std::printf("status      optimal%s\n", r.tie ? " (tie: another point reaches the same value)" : "");
+  std::printf("status      optimal%s%s\n", r.tie ? " (tie: another point reaches the same value)" : "",
+              r.approximate ? " (approximate: the optimum may lie on the torus surface; the value is enclosed by boxes)" : "");
   std::printf("point       %.17g %.17g %.17g\n", r.point[0], r.point[1], r.point[2]);
   std::printf("value       [%.17g, %.17g]\n", r.value_lo, r.value_hi);
   std::printf("active      %s", problem.sites().empty() ? "planes" : "sites");

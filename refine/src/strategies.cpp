@@ -131,6 +131,11 @@ class LiTengStrategy final : public SteinerStrategy {
 // fallbacks of DESIGN.md section 3 when the feasible set is empty: sigma_bar halved
 // (up to three times), then no forbidden regions, then the circumcentre.
 class SnowGlobeStrategy final : public SteinerStrategy {
+  // A torus placement needs a good point, not a tight enclosure: large leaves (1% of
+  // the picking radius) and a small box budget.
+  static constexpr std::uint64_t kTorusBoxBudget = 4000;
+  static constexpr double kTorusLeaf = 1e-2;
+
  public:
   explicit SnowGlobeStrategy(PlacementObjective objective) : objective_(objective) {}
   const char* name() const noexcept override {
@@ -154,7 +159,10 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         else ++st.snow_globes_built;
         st.forbidden_dropped += pp->forbidden_dropped;
       }
-      const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem);
+      solver::SolverOptions options;
+      options.torus_box_budget = kTorusBoxBudget;
+      options.torus_leaf = kTorusLeaf;
+      const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
       ++st.solves;
       st.solver_combinations += r.stats.combinations;
       st.solver_candidates += r.stats.candidates;
@@ -193,14 +201,19 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   if (!pick) return std::nullopt;
   const int opp = smallest_facet(t.p.data());
   std::optional<Ball> globe = snow_globe(t.p.data(), opp, params.rho_bar);
-  bool torus = false;
+  // Without a snow globe (section 5.2.1): the spindle torus of the shortest edge, whose
+  // interior is where the next round finds a snow globe. `globe` is then its bounding
+  // ball (centred at the edge's midpoint, radius s + r), used only to gather sites and
+  // facets; the region itself is the torus.
+  std::optional<SpindleTorus> torus;
   if (!globe) {
     if (!params.torus_fallback) return std::nullopt;
     const int e = t.quality.shortest_edge_index;
-    const SpindleTorus st = spindle_torus(t.p[kTetEdges[e][0]].data(), t.p[kTetEdges[e][1]].data(), params.rho_bar);
-    globe = torus_meridian_ball(st, t.circumcentre.data());
-    if (!globe) return std::nullopt;
-    torus = true;
+    torus = spindle_torus(t.p[kTetEdges[e][0]].data(), t.p[kTetEdges[e][1]].data(), params.rho_bar);
+    Ball bound;
+    for (int k = 0; k < 3; ++k) bound.centre[k] = 0.5 * (torus->a[k] + torus->b[k]);
+    bound.radius = torus->axis_offset + torus->radius;
+    globe = bound;
   }
 
   // The tets whose circumballs meet both balls: a face-connected set containing t.
@@ -224,7 +237,7 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   }
 
   PlacementProblem out;
-  out.torus = torus;
+  out.torus = torus.has_value();
   solver::Problem& pb = out.problem;
   std::map<VertexId, int> site;
   // Each face of a member tet, with the tets on its two sides.
@@ -268,12 +281,17 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
 
   // The smaller ball first: the solver's branch and bound starts from the first ball of
   // the conjunction.
-  const bool globe_first = globe->radius <= pick->radius;
-  const Ball& first = globe_first ? *globe : *pick;
-  const Ball& second = globe_first ? *pick : *globe;
-  const int b1 = pb.add_ball(first.centre, first.radius);
-  const int b2 = pb.add_ball(second.centre, second.radius);
-  std::vector<int> region = {pb.inside(b1), pb.inside(b2)};
+  std::vector<int> region;
+  if (torus) {
+    region.push_back(pb.inside(pb.add_ball(pick->centre, pick->radius)));
+    region.push_back(pb.inside(pb.add_spindle_torus(torus->a, torus->b, torus->radius)));
+  } else {
+    const bool globe_first = globe->radius <= pick->radius;
+    const Ball& first = globe_first ? *globe : *pick;
+    const Ball& second = globe_first ? *pick : *globe;
+    region.push_back(pb.inside(pb.add_ball(first.centre, first.radius)));
+    region.push_back(pb.inside(pb.add_ball(second.centre, second.radius)));
+  }
   std::vector<std::pair<double, ForbiddenRegion>> kept;
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {

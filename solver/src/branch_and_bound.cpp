@@ -54,11 +54,29 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   for (std::size_t j = 0; j < np; ++j)
     if (in.ball[j]) radius2[j] = dot(in.C[j], in.C[j]) - in.Cterm[j];
   auto primitive_sign = [&](std::size_t j, const V3<DI>& x) {
+    if (in.torus[j]) {
+      const V3<DI> d = sub(x, in.TM[j]);
+      const DI dd = square_range(x[0], in.TM[j][0]) + square_range(x[1], in.TM[j][1]) + square_range(x[2], in.TM[j][2]);
+      const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));
+      const Sgn sg = torus_side(sgn(E), sgn(G));
+      return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
+    }
     const DI g = in.ball[j] ? square_range(x[0], in.C[j][0]) + square_range(x[1], in.C[j][1]) +
                                   square_range(x[2], in.C[j][2]) - radius2[j]
                             : dot(in.C[j], x) - in.Cterm[j];
     return g.lo() > 0 ? 1 : (g.hi() < 0 ? -1 : 0);
   };
+  // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
+  // down to torus_leaf, and the ones left bound the optimum from above.
+  const bool has_torus = problem.has_torus();
+  const double torus_leaf = options.torus_leaf * bb.s;
+  double unresolved_ub = -INFINITY;
+  // The best certainly feasible box centre (with a torus it may be the answer).
+  struct CentrePoint {
+    bool found = false;
+    Vec3 x{};
+    double lo = -INFINITY, hi = -INFINITY;  // score enclosure at x
+  } best_centre;
   std::vector<DI> range(n);  // scratch: objective ranges over the current box
 
   // A lower bound on the optimum from feasible box centres (prunes, never answers).
@@ -125,14 +143,35 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         certain &= at_centre[static_cast<std::size_t>(j)] != 0;
       }
       if (certain && problem.classify(at_centre) == Problem::Membership::Inside) {
-        double value = INFINITY;
-        for (int i : still_sites) value = std::min(value, objective_range(static_cast<std::size_t>(i), c).lo());
+        double value = INFINITY, value_hi = INFINITY;
+        for (int i : still_sites) {
+          const DI r = objective_range(static_cast<std::size_t>(i), c);
+          value = std::min(value, r.lo());
+          value_hi = std::min(value_hi, r.hi());
+        }
         point_bound = std::max(point_bound, value);
+        if (has_torus && value > best_centre.lo)
+          best_centre = {true, {c[0].lo(), c[1].lo(), c[2].lo()}, value, value_hi};
       }
     }
     const double size = std::max({box.x[0].hi() - box.x[0].lo(), box.x[1].hi() - box.x[1].lo(), box.x[2].hi() - box.x[2].lo()});
+    bool torus_crossing = false;
+    if (has_torus)
+      for (int j : still_surfaces) torus_crossing |= in.torus[static_cast<std::size_t>(j)];
     const bool small_sets = still_sites.size() <= 4 && still_surfaces.size() <= 3;
-    if (small_sets || size < leaf_size || box.depth >= 40) {
+    const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes >= options.torus_box_budget;
+    if (torus_crossing && !torus_leaf_reached) {
+      // fall through to the split
+    } else if (torus_crossing && !small_sets) {
+      // Left unresolved: whatever optimum it holds, on the torus or not, is at most ub.
+      ++e.stats.unresolved_boxes;
+      unresolved_ub = std::max(unresolved_ub, ub);
+      continue;
+    } else if (small_sets || size < leaf_size || box.depth >= 40 || torus_crossing) {
+      if (torus_crossing) {
+        ++e.stats.unresolved_boxes;
+        unresolved_ub = std::max(unresolved_ub, ub);
+      }
       // Every combination of the local functions and surfaces, once per solve.
       for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
         if (k.empty()) return;
@@ -158,6 +197,32 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     queue.push(std::move(upper));
   }
   SolverResult r = e.finish();
+  if (unresolved_ub > -INFINITY) {
+    // The optimum may sit on a torus surface inside an unresolved box: the enclosure
+    // widens to cover those boxes, and the best feasible point known answers.
+    const bool planes = in.planes;
+    auto value = [&](double score, bool up) {
+      if (planes) return score;
+      const double v = std::sqrt(std::max(0.0, score));
+      return up ? detail::next_up(v) : detail::next_down(v);
+    };
+    const double hi = value(unresolved_ub, true);
+    const bool optimal = r.status == SolverResult::Status::Optimal;
+    if (!optimal || hi > r.value_hi) {
+      r.approximate = true;
+      if (best_centre.found && (!optimal || value(best_centre.lo, false) > r.value_lo)) {
+        r.status = SolverResult::Status::Optimal;
+        r.point = best_centre.x;
+        r.value_lo = value(best_centre.lo, false);
+        r.active_sites.clear();
+        r.active_primitives.clear();
+        r.tie = false;
+      }
+      if (r.status == SolverResult::Status::Optimal) r.value_hi = std::max(r.value_hi, hi);
+      else r.status = SolverResult::Status::Undecided;
+      r.stats = e.stats;
+    }
+  }
   r.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

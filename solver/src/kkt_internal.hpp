@@ -74,6 +74,11 @@ struct Inputs {
   std::vector<T> P2;     // |p|²
   std::vector<T> Cterm;  // ball: |c|² - r²; halfspace: d
   std::vector<bool> ball;
+  // Spindle tori (problem.hpp): midpoint m, axis w = b - a, |w|², s² = r² - |w|²/4,
+  // indexed like the primitives (unused entries for the others).
+  std::vector<bool> torus;
+  std::vector<V3<T>> TM, TW;
+  std::vector<T> TWW, TS2;
 };
 
 template <class T>
@@ -102,18 +107,50 @@ Inputs<T> make_inputs(const Problem& pr) {
   }
   for (const Primitive& q : pr.primitives()) {
     in.C.push_back({lift<T>(q.v[0]), lift<T>(q.v[1]), lift<T>(q.v[2])});
-    const bool ball = q.kind == Primitive::Kind::Ball;
+    const bool ball = q.kind == Primitive::Kind::Ball, torus = q.kind == Primitive::Kind::Torus;
     in.ball.push_back(ball);
+    in.torus.push_back(torus);
     const T s = lift<T>(q.s);
     in.Cterm.push_back(ball ? dot(in.C.back(), in.C.back()) - s * s : s);
+    const T half = lift<T>(0.5), quarter = lift<T>(0.25);
+    const V3<T> a = in.C.back(), b = {lift<T>(q.w[0]), lift<T>(q.w[1]), lift<T>(q.w[2])};
+    in.TM.push_back({half * (a[0] + b[0]), half * (a[1] + b[1]), half * (a[2] + b[2])});
+    in.TW.push_back(sub(b, a));
+    in.TWW.push_back(dot(in.TW.back(), in.TW.back()));
+    in.TS2.push_back(s * s - quarter * in.TWW.back());
   }
   return in;
+}
+
+// The torus's two polynomials at x (d = x - m): E = |d|² - |w|²/4 and
+// G = |w|² E² - 4 s² (|w|² |d|² - (d.w)²); inside iff E < 0 or G < 0 (problem.hpp).
+// dd and dw are |d|² and d.w, passed so that box evaluation can use tighter ranges.
+template <class T>
+std::pair<T, T> torus_polynomials(const Inputs<T>& in, std::size_t j, const T& dd, const T& dw) {
+  const T E = dd - lift<T>(0.25) * in.TWW[j];
+  const T G = in.TWW[j] * E * E - lift<T>(4.0) * in.TS2[j] * (in.TWW[j] * dd - dw * dw);
+  return {E, G};
+}
+// The side of a torus from the signs of E and G: Unknown when they cannot tell.
+inline Sgn torus_side(Sgn e, Sgn g) {
+  if (e == Sgn::Neg || g == Sgn::Neg) return Sgn::Neg;  // inside either way
+  if (e == Sgn::Unknown || g == Sgn::Unknown) return Sgn::Unknown;
+  return g;  // E >= 0: the sign of G (0 on the surface)
+}
+template <class T>
+Sgn torus_sign(const Inputs<T>& in, std::size_t j, const V3<T>& x) {
+  const V3<T> d = sub(x, in.TM[j]);
+  const auto [E, G] = torus_polynomials(in, j, dot(d, d), dot(d, in.TW[j]));
+  return torus_side(sgn(E), sgn(G));
 }
 
 // The linear equations of a combination and the point or line they define.
 template <class T>
 struct Solved {
-  enum Kind { Point, Line, Degenerate, Unknown } kind = Degenerate;
+  // RankDeficient: the stationarity span is degenerate (e.g. a site at a ball's centre),
+  // so the KKT points form a continuum; solving again with a completion picks
+  // representatives of it.
+  enum Kind { Point, Line, Degenerate, Unknown, RankDeficient } kind = Degenerate;
   V3<T> x0, d;
   int quadric = -1;
 };
@@ -173,7 +210,7 @@ T side(unsigned signs, std::size_t i, const T& x) {
 
 template <class T>
 Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std::vector<int>& M, const Bound& bound,
-                       unsigned signs) {
+                       unsigned signs, int completion = -1) {
   Solved<T> out;
   Small<V3<T>, 6> rows;
   Small<T, 6> rhs;
@@ -235,6 +272,26 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
     }
     Small<V3<T>, 3> normals;
     const T zero = lift<T>(0.0), one = lift<T>(1.0);
+    if (completion >= 0) {
+      // On a continuum of KKT points the objective is constant (a connected set of
+      // critical points of one active set), so any of its points represents it: replace
+      // the span by its nonzero vectors plus coordinate axes, starting at `completion`,
+      // up to the span's intended dimension. Each completion is one representative.
+      const std::size_t want = span.size();
+      Small<V3<T>, 4> full;
+      for (const V3<T>& v : span) {
+        const bool independent =
+            full.empty() ? vector_zero(v) == Sgn::Pos : vector_zero(cross(full[0], v)) == Sgn::Pos;
+        if (independent && full.size() < want) full.push_back(v);
+      }
+      const V3<T> axes[3] = {{one, zero, zero}, {zero, one, zero}, {zero, zero, one}};
+      for (int a = 0; a < 3 && full.size() < want; ++a) {
+        const V3<T>& e = axes[(completion + a) % 3];
+        const bool independent = full.empty() ? true : vector_zero(cross(full[0], e)) == Sgn::Pos;
+        if (independent) full.push_back(e);
+      }
+      span = full;
+    }
     if (span.empty()) {
       normals.push_back({one, zero, zero});
       normals.push_back({zero, one, zero});
@@ -242,7 +299,7 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
     } else if (span.size() == 1) {
       const Sgn z = vector_zero(span[0]);
       if (z != Sgn::Pos) {
-        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        out.kind = z == Sgn::Zero ? Solved<T>::RankDeficient : Solved<T>::Unknown;
         return out;
       }
       // Two independent normals: cross with the axis of the smallest component's
@@ -267,7 +324,7 @@ Solved<T> solve_linear(const Inputs<T>& in, const std::vector<int>& K, const std
       const V3<T> w = cross(span[0], span[1]);
       const Sgn z = vector_zero(w);
       if (z != Sgn::Pos) {
-        out.kind = z == Sgn::Zero ? Solved<T>::Degenerate : Solved<T>::Unknown;
+        out.kind = z == Sgn::Zero ? Solved<T>::RankDeficient : Solved<T>::Unknown;
         return out;
       }
       normals.push_back(w);
@@ -425,6 +482,7 @@ class Enumerator {
       const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
       r.point[k] = 0.5 * v.lo_double() + 0.5 * v.hi_double();
     }
+    r.point = feasible_rounding(r.point);
     const auto [su, sv] = score_exact(e, best_.K, best_.signs);
     const MpfrInterval score = MpfrInterval(su, 256) + MpfrInterval(sv, 256) * sd;
     const MpfrInterval value = din_.planes ? score : sqrt(score);  // sites score t², planes t
@@ -454,6 +512,13 @@ class Enumerator {
           ++stats.decided_in_double;
           return;
         }
+    // A torus surface in the active set: no closed form here; branch and bound bounds
+    // the optimum there by refining the boxes the surface crosses.
+    for (int j : M)
+      if (din_.torus[static_cast<std::size_t>(j)]) {
+        ++stats.unsupported;
+        return;
+      }
     if (!opt_.exact_only && try_intervals(K, M, signs)) {
       ++stats.decided_in_double;
       return;
@@ -510,6 +575,67 @@ class Enumerator {
     }
     return Sgn::Pos;
   }
+  // Whether the double point x lies in closure(S): intervals first, exact for the
+  // primitives they cannot decide.
+  bool feasible_point(const Vec3& x) const {
+    const V3<DI> xi{DI(x[0]), DI(x[1]), DI(x[2])};
+    std::vector<int> sg(din_.C.size());
+    for (std::size_t j = 0; j < din_.C.size(); ++j) {
+      const Sgn s = din_.torus[j] ? torus_sign(din_, j, xi)
+                    : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
+                                   : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
+      sg[j] = (s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(static_cast<int>(j), x);
+    }
+    return pr_.contains(sg);
+  }
+  // The optimum rounded to doubles may fall just outside the region (it usually lies on
+  // a constraint surface): the nearest feasible double point within a few ulps per
+  // coordinate, nearest first; the rounded point itself when there is none.
+  Vec3 feasible_rounding(const Vec3& x) const {
+    if (feasible_point(x)) return x;
+    constexpr int kUlps = 3;
+    auto step = [](double v, int k) {
+      for (; k > 0; --k) v = next_up(v);
+      for (; k < 0; ++k) v = next_down(v);
+      return v;
+    };
+    for (int radius = 1; radius <= kUlps; ++radius)
+      for (int i = -radius; i <= radius; ++i)
+        for (int j = -radius; j <= radius; ++j)
+          for (int k = -radius; k <= radius; ++k) {
+            if (std::max({std::abs(i), std::abs(j), std::abs(k)}) != radius) continue;
+            const Vec3 y{step(x[0], i), step(x[1], j), step(x[2], k)};
+            if (feasible_point(y)) return y;
+          }
+    return x;
+  }
+
+  // The torus's side at the exact point X + Y sqrt(D): E and G in Q(sqrt D).
+  int torus_sign_exact(const Exact& x, std::size_t j) const {
+    const Inputs<Rational>& q = qin();
+    struct QD {  // u + v sqrt(D)
+      Rational u, v;
+    };
+    const Rational& D = x.D;
+    auto mul = [&](const QD& a, const QD& b) { return QD{a.u * b.u + a.v * b.v * D, a.u * b.v + a.v * b.u}; };
+    QD dd{0, 0}, dw{0, 0};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const QD d{x.X[k] - q.TM[j][k], x.Y[k]};
+      const QD sq = mul(d, d);
+      dd.u += sq.u, dd.v += sq.v;
+      dw.u += d.u * q.TW[j][k], dw.v += d.v * q.TW[j][k];
+    }
+    const QD E{dd.u - q.TWW[j] / 4, dd.v};
+    const QD E2 = mul(E, E), dw2 = mul(dw, dw);
+    const QD G{q.TWW[j] * E2.u - 4 * q.TS2[j] * (q.TWW[j] * dd.u - dw2.u),
+               q.TWW[j] * E2.v - 4 * q.TS2[j] * (q.TWW[j] * dd.v - dw2.v)};
+    auto s = [&](const QD& a) {
+      const int v = sign_with_root(a.u, a.v, D);
+      return v < 0 ? Sgn::Neg : (v > 0 ? Sgn::Pos : Sgn::Zero);
+    };
+    return as_int(torus_side(s(E), s(G)));
+  }
+
   // Double-interval enclosures of an exact point X + Y sqrt(D) and of a value u + v sqrt(D)
   // (through MPFR at 128 bits, then outward to doubles).
   static DI enclose(const std::pair<Rational, Rational>& uv, const Rational& D) {
@@ -561,12 +687,13 @@ class Enumerator {
     DI score;
     std::optional<Exact> exact;
     bool tie = false;
+    int completion = -1;  // solve_linear's completion for a rank-deficient active set
   };
 
   // All decisions in double intervals; false when any is unknown.
   bool try_intervals(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
     const Solved<DI> s = solve_linear(din_, K, M, bound_, signs);
-    if (s.kind == Solved<DI>::Unknown) return false;
+    if (s.kind == Solved<DI>::Unknown || s.kind == Solved<DI>::RankDeficient) return false;
     if (s.kind == Solved<DI>::Degenerate) {
       ++stats.degenerate;
       return true;
@@ -592,9 +719,9 @@ class Enumerator {
       signs_.assign(din_.C.size(), 0);
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
-        const DI g = din_.ball[j] ? dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
-                                  : dot(din_.C[j], x) - din_.Cterm[j];
-        const Sgn sg = sgn(g);
+        const Sgn sg = din_.torus[j] ? torus_sign(din_, j, x)
+                       : din_.ball[j] ? sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
+                                      : sgn(dot(din_.C[j], x) - din_.Cterm[j]);
         if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
         signs_[j] = as_int(sg);
       }
@@ -614,8 +741,13 @@ class Enumerator {
     return true;
   }
 
-  void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
-    const Solved<Rational> s = solve_linear(qin(), K, M, bound_, signs);
+  void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int completion = -1) {
+    const Solved<Rational> s = solve_linear(qin(), K, M, bound_, signs, completion);
+    if (s.kind == Solved<Rational>::RankDeficient && completion < 0) {
+      ++stats.degenerate;
+      for (int c = 0; c < 3; ++c) exact_combination(K, M, signs, c);
+      return;
+    }
     if (s.kind != Solved<Rational>::Point && s.kind != Solved<Rational>::Line) {
       ++stats.degenerate;
       return;
@@ -634,13 +766,17 @@ class Enumerator {
       std::vector<int> primitive_signs(qin().C.size());
       for (std::size_t j = 0; j < qin().C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) == M.end()) {
-          const DI g = din_.ball[j] ? dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j])
-                                    : dot(din_.C[j], xi) - din_.Cterm[j];
-          const Sgn sg = sgn(g);
+          const Sgn sg = din_.torus[j] ? torus_sign(din_, j, xi)
+                         : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
+                                        : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
           if (sg == Sgn::Pos || sg == Sgn::Neg) {
             primitive_signs[j] = as_int(sg);
             continue;
           }
+        }
+        if (qin().torus[j]) {
+          primitive_signs[j] = torus_sign_exact(x, j);
+          continue;
         }
         Rational alpha = 0, gamma;
         V3<Rational> beta;
@@ -659,7 +795,7 @@ class Enumerator {
       ++stats.feasible;
       const auto& [tu, tv] = score;
       if (!best_.found) {
-        set_best(K, M, signs, static_cast<int>(b), score_i, x);
+        set_best(K, M, signs, static_cast<int>(b), score_i, x, completion);
         continue;
       }
       int cmp;
@@ -671,7 +807,7 @@ class Enumerator {
         cmp = sign_two_roots(tu - bu, tv, x.D, -bv, best_exact().D);
       }
       if (cmp > 0) {
-        set_best(K, M, signs, static_cast<int>(b), score_i, x);
+        set_best(K, M, signs, static_cast<int>(b), score_i, x, completion);
       } else if (cmp == 0) {
         const Exact& y = best_exact();
         bool same = true;
@@ -682,7 +818,8 @@ class Enumerator {
   }
 
   void set_best(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int branch, DI score,
-                std::optional<Exact> e) {
+                std::optional<Exact> e, int completion = -1) {
+    best_.completion = completion;
     best_.found = true;
     best_.K = K;
     best_.M = M;
@@ -695,7 +832,7 @@ class Enumerator {
 
   const Exact& best_exact() {
     if (!best_.exact)
-      best_.exact = exact_candidates(solve_linear(qin(), best_.K, best_.M, bound_, best_.signs), qin())
+      best_.exact = exact_candidates(solve_linear(qin(), best_.K, best_.M, bound_, best_.signs, best_.completion), qin())
           [static_cast<std::size_t>(best_.branch)];
     return *best_.exact;
   }

@@ -1,6 +1,9 @@
 #include <snowglobe/solver/problem.hpp>
 
+#include <cmath>
 #include <stdexcept>
+
+#include <snowglobe/solver/number.hpp>
 
 namespace snowglobe::solver {
 
@@ -24,6 +27,58 @@ int Problem::add_halfspace(const Vec3& normal, double offset) {
   primitives_.push_back({Primitive::Kind::Halfspace, normal, offset});
   return static_cast<int>(primitives_.size()) - 1;
 }
+int Problem::add_spindle_torus(const Vec3& a, const Vec3& b, double radius) {
+  Rational ww = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Rational d = to_rational(b[k]) - to_rational(a[k]);
+    ww += d * d;
+  }
+  if (ww == 0) throw std::invalid_argument("spindle torus: the axis ends coincide");
+  if (!(std::isfinite(radius) && radius > 0) || 4 * to_rational(radius) * to_rational(radius) <= ww)
+    throw std::invalid_argument("spindle torus: the generating radius must exceed half the axis length");
+  primitives_.push_back({Primitive::Kind::Torus, a, radius, b});
+  return static_cast<int>(primitives_.size()) - 1;
+}
+bool Problem::has_torus() const noexcept {
+  for (const Primitive& p : primitives_)
+    if (p.kind == Primitive::Kind::Torus) return true;
+  return false;
+}
+
+int Problem::primitive_sign(int j, const Vec3& x) const {
+  const Primitive& p = primitives_.at(static_cast<std::size_t>(j));
+  const Rational X[3] = {to_rational(x[0]), to_rational(x[1]), to_rational(x[2])};
+  auto sgn = [](const Rational& v) { return v.sign() < 0 ? -1 : (v.sign() > 0 ? 1 : 0); };
+  if (p.kind == Primitive::Kind::Halfspace) {
+    Rational g = -to_rational(p.s);
+    for (int k = 0; k < 3; ++k) g += to_rational(p.v[k]) * X[k];
+    return sgn(g);
+  }
+  if (p.kind == Primitive::Kind::Ball) {
+    Rational g = -to_rational(p.s) * to_rational(p.s);
+    for (int k = 0; k < 3; ++k) {
+      const Rational d = X[k] - to_rational(p.v[k]);
+      g += d * d;
+    }
+    return sgn(g);
+  }
+  Rational ww = 0, dd = 0, dw = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Rational a = to_rational(p.v[k]), b = to_rational(p.w[k]);
+    const Rational w = b - a, d = X[k] - (a + b) / 2;
+    ww += w * w, dd += d * d, dw += d * w;
+  }
+  const Rational E = dd - ww / 4, s2 = to_rational(p.s) * to_rational(p.s) - ww / 4;
+  if (E < 0) return -1;
+  return sgn(ww * E * E - 4 * s2 * (ww * dd - dw * dw));
+}
+
+bool Problem::contains_point(const Vec3& x) const {
+  std::vector<int> signs(primitives_.size());
+  for (std::size_t j = 0; j < primitives_.size(); ++j) signs[j] = primitive_sign(static_cast<int>(j), x);
+  return contains(signs);
+}
+
 int Problem::inside(int primitive) {
   nodes_.push_back({Formula::Op::Inside, primitive, {}});
   return static_cast<int>(nodes_.size()) - 1;

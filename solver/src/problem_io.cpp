@@ -49,6 +49,15 @@ class Parser {
       const Vec3 n{number(args[1]), number(args[2]), number(args[3])};
       if (n[0] == 0 && n[1] == 0 && n[2] == 0) fail("halfspace normal is zero");
       name_primitive(args[0], p_.add_halfspace(n, number(args[4])));
+    } else if (word == "torus") {
+      need(args, 8, "torus NAME AX AY AZ BX BY BZ R");
+      double v[7];
+      for (int i = 0; i < 7; ++i) v[i] = number(args[static_cast<std::size_t>(i) + 1]);
+      try {
+        name_primitive(args[0], p_.add_spindle_torus({v[0], v[1], v[2]}, {v[3], v[4], v[5]}, v[6]));
+      } catch (const std::invalid_argument& e) {
+        fail(e.what());
+      }
     } else if (word == "forbidden") {
       need(args, 14, "forbidden NAME C1X C1Y C1Z R1 C2X C2Y C2Z R2 NX NY NZ D W");
       double v[13];
@@ -135,7 +144,7 @@ class Parser {
       const std::string name = identifier();
       expect(')');
       const auto it = primitives_.find(name);
-      if (it == primitives_.end()) fail("'" + name + "' is not a ball or halfspace defined above");
+      if (it == primitives_.end()) fail("'" + name + "' is not a ball, halfspace or torus defined above");
       return id == "inside" ? p_.inside(it->second) : p_.outside(it->second);
     }
     std::vector<int> children{expression()};

@@ -35,26 +35,44 @@ struct SolverStats {
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
   std::uint64_t pruned_sites = 0;       // site sets dropped: their Voronoi features miss the bounding ball
   std::uint64_t boxes = 0;              // branch and bound: boxes examined
+  std::uint64_t unsupported = 0;        // active sets with a torus surface (no closed form: bounded by boxes)
+  std::uint64_t unresolved_boxes = 0;   // smallest boxes a torus surface still crosses
   double seconds = 0;
 };
 
 struct SolverOptions {
   bool exact_only = false;  // skip the double-interval filter (tests compare both)
+  // With a torus: boxes examined before the ones the torus surface still crosses are
+  // left unresolved (they widen the value enclosure; the answer stays certified).
+  std::uint64_t torus_box_budget = 400000;
+  // ... and the size, relative to the bounding ball's radius, below which such a box
+  // is no longer split.
+  double torus_leaf = 1e-6;
 };
 
 struct SolverResult {
-  enum class Status { Optimal, Infeasible, Unbounded };
+  // Undecided: only with a torus, when no feasible point was found but boxes the torus
+  // surface crosses were left (the feasible set, if any, is thinner than the leaf size).
+  enum class Status { Optimal, Infeasible, Unbounded, Undecided };
   Status status = Status::Infeasible;
-  Vec3 point{};                  // the optimum, rounded to nearest doubles
+  // The optimum as doubles: rounded to the nearest double point inside the region
+  // (checked exactly, within 3 ulps per coordinate; the nearest point when none is).
+  Vec3 point{};
   double value_lo = 0, value_hi = 0;  // certified enclosure of the optimal value of F
   std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
   bool tie = false;              // another combination reached the same value at another point
+  // With a torus: the optimum may lie on the torus surface, where the answer comes from
+  // boxes rather than a KKT point. value_lo/hi still enclose the optimal value, the point is
+  // feasible (checked exactly) with F(point) >= value_lo, and the active set is empty.
+  // The width follows SolverOptions::torus_leaf and torus_box_budget.
+  bool approximate = false;
   SolverStats stats;
 };
 
 // Tries every combination of <= 4 active functions and surfaces. Exact; O(C(n + m, 4))
-// candidates for n sites and m primitives.
+// candidates for n sites and m primitives. Problems with a spindle torus go to
+// solve_branch_and_bound (so do they in solve_pruned).
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options = {});
 
 // The production path, same answer: active site sets restricted to the faces of the

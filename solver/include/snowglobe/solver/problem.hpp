@@ -8,7 +8,8 @@
 // over weighted planes instead of sites (one kind of objective per problem),
 //
 // where S is given by a formula over primitives g_j(x) <= 0 (inside a ball:
-// |x - c|² - r² <= 0; inside a halfspace: n.x - d <= 0), combined with and / or / not.
+// |x - c|² - r² <= 0; inside a halfspace: n.x - d <= 0; inside a spindle torus, a
+// quartic), combined with and / or / not.
 // The snow globe, the picking region and "outside each forbidden region"
 // ((B+ xor B-) and slab) are all such formulas. Coordinates are doubles, hence exact
 // rationals; every decision the solver makes about them is exact.
@@ -23,10 +24,11 @@ namespace snowglobe::solver {
 using Vec3 = std::array<double, 3>;
 
 struct Primitive {
-  enum class Kind : std::uint8_t { Ball, Halfspace };
+  enum class Kind : std::uint8_t { Ball, Halfspace, Torus };
   Kind kind;
-  Vec3 v;    // ball: centre; halfspace: normal
-  double s;  // ball: radius; halfspace: offset d in n.x <= d
+  Vec3 v;    // ball: centre; halfspace: normal; torus: axis end a
+  double s;  // ball: radius; halfspace: offset d in n.x <= d; torus: generating radius r
+  Vec3 w{};  // torus: axis end b
 };
 
 // A node of the constraint formula. Leaves test one primitive.
@@ -46,6 +48,18 @@ class Problem {
   // Primitives (their boundary surfaces are what constraints can make active).
   int add_ball(const Vec3& centre, double radius);
   int add_halfspace(const Vec3& normal, double offset);
+  // The solid spindle torus of the segment ab (DESIGN.md section 3, the no-snow-globe
+  // case): the union of all balls of radius r whose spheres pass through a and b — the
+  // points from which ab subtends an angle above asin(|ab| / 2r), so the triangle
+  // (a, b, x) has circumradius below r. With m the midpoint, w = b - a, d = x - m,
+  // E = |d|² - |w|²/4 and s² = r² - |w|²/4, inside means E < 2 s dist(x, axis), i.e.
+  // E < 0 or |w|² E² - 4 s² (|w|² |d|² - (d.w)²) < 0. Requires a != b and r > |ab| / 2
+  // (exactly); throws std::invalid_argument otherwise. Only branch and bound handles it
+  // (the other enumerators delegate): the KKT systems with the torus active have no
+  // closed form here, so boxes the torus surface crosses are refined to a small size and
+  // bound the optimum (SolverResult::approximate).
+  int add_spindle_torus(const Vec3& a, const Vec3& b, double radius);
+  bool has_torus() const noexcept;
   // Formula nodes; set_feasible_region names the root (default: no constraint).
   int inside(int primitive);
   int outside(int primitive);
@@ -85,6 +99,12 @@ class Problem {
   // or unknown. Conservative: Unknown when the signs cannot decide.
   enum class Membership { Outside, Inside, Unknown };
   Membership classify(const std::vector<int>& primitive_signs) const;
+
+  // The exact side of primitive j at a point: -1 inside, 0 on its surface, +1 outside.
+  // Rational arithmetic: for tests and for checking answers, not for inner loops.
+  int primitive_sign(int j, const Vec3& x) const;
+  // Whether x lies in closure(S), exactly.
+  bool contains_point(const Vec3& x) const;
 
  private:
   bool eval(int node, const std::vector<int>& signs) const;

@@ -6,6 +6,8 @@
 //   plane NX NY NZ D W                or a weighted plane distance W |n.x - D| (not both kinds)
 //   ball NAME CX CY CZ R              a primitive: inside means |x - c| <= R
 //   halfspace NAME NX NY NZ D         a primitive: inside means n.x <= D
+//   torus NAME AX AY AZ BX BY BZ R    a primitive: the solid spindle torus of the segment AB
+//                                     with generating radius R > |AB|/2 (problem.hpp)
 //   forbidden NAME C1 R1 C2 R2 N D W  (B1 xor B2) and |n.x - D| <= W; C1, C2, N are 3 numbers each
 //   simplex I J [K [L]]               a Delaunay simplex among sites (0-based), for pruning
 //   region EXPR                       the feasible region; EXPR is one of

@@ -1,0 +1,182 @@
+// Spindle-torus constraints (issue 4): the exact membership test against the angle
+// definition, analytic optima, the torus left inactive, infeasible and random instances
+// against dense sampling — the answer's enclosure must hold every sampled value, and
+// the answer's point must be feasible (checked exactly) with a value inside it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <snowglobe/solver/kkt_enumerator.hpp>
+#include <snowglobe/solver/problem_io.hpp>
+
+#include "support/random.hpp"
+
+namespace ss = snowglobe::solver;
+namespace st = snowglobe::testing;
+using Status = ss::SolverResult::Status;
+
+namespace {
+
+double min_distance(const ss::Problem& p, const ss::Vec3& x) {
+  double best = INFINITY;
+  for (const auto& s : p.sites()) best = std::min(best, std::hypot(x[0] - s[0], x[1] - s[1], x[2] - s[2]));
+  return best;
+}
+
+// The angle under which ab is seen from x.
+double angle(const ss::Vec3& a, const ss::Vec3& b, const ss::Vec3& x) {
+  const double u[3] = {a[0] - x[0], a[1] - x[1], a[2] - x[2]}, v[3] = {b[0] - x[0], b[1] - x[1], b[2] - x[2]};
+  const double c = (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) /
+                   std::sqrt((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+void check_answer(const ss::Problem& p, const ss::SolverResult& r) {
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_TRUE(p.contains_point(r.point)) << "the answer's point is not feasible (approximate: " << r.approximate << ")";
+  const double f = min_distance(p, r.point);
+  EXPECT_GE(f, r.value_lo * (1 - 1e-12));
+  EXPECT_LE(f, r.value_hi * (1 + 1e-12));
+  EXPECT_LE(r.value_lo, r.value_hi);
+}
+
+}  // namespace
+
+TEST(Torus, MembershipIsTheAngleLocus) {
+  st::Rng rng(st::test_seed(41));
+  int inside = 0, checked = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const ss::Vec3 a{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const ss::Vec3 b{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const double l = std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    const double r = l * rng.uniform(0.51, 3.0);
+    ss::Problem p;
+    const int t = p.add_spindle_torus(a, b, r);
+    const double theta = std::asin(l / (2 * r));
+    for (int i = 0; i < 400; ++i) {
+      const ss::Vec3 x{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3)};
+      const double phi = angle(a, b, x);
+      if (std::fabs(phi - theta) < 1e-9) continue;
+      ++checked;
+      const int sign = p.primitive_sign(t, x);
+      EXPECT_EQ(sign, phi > theta ? -1 : 1) << "trial " << trial << " point " << i;
+      inside += sign < 0;
+    }
+  }
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(checked - inside, 1000);
+  // The spindle's tips are on the surface.
+  ss::Problem p;
+  const int t = p.add_spindle_torus({0, 0, 0}, {1, 0, 0}, 0.75);
+  EXPECT_EQ(p.primitive_sign(t, {0, 0, 0}), 0);
+  EXPECT_EQ(p.primitive_sign(t, {1, 0, 0}), 0);
+  EXPECT_EQ(p.primitive_sign(t, {0.5, 0, 0}), -1);
+  EXPECT_THROW(p.add_spindle_torus({0, 0, 0}, {1, 0, 0}, 0.5), std::invalid_argument);
+  EXPECT_THROW(p.add_spindle_torus({0, 0, 0}, {0, 0, 0}, 1.0), std::invalid_argument);
+}
+
+TEST(Torus, FarthestPointFromTheAxisMidpoint) {
+  // A site at the midpoint of ab: every point of the torus's equator circle, at s + r,
+  // is optimal — a continuum on the torus surface, the hardest case for the boxes.
+  ss::Problem p;
+  p.add_site({0, 0, 0});
+  const double r = 1.4, s = std::sqrt(r * r - 0.25);
+  const int ball = p.add_ball({0, 0, 0}, 3.0);
+  const int torus = p.add_spindle_torus({-0.5, 0, 0}, {0.5, 0, 0}, r);
+  p.set_feasible_region(p.all_of({p.inside(ball), p.inside(torus)}));
+  for (auto solve : {ss::solve_branch_and_bound, ss::solve_brute_force, ss::solve_pruned}) {
+    const ss::SolverResult res = solve(p, {});
+    check_answer(p, res);
+    EXPECT_TRUE(res.approximate);
+    EXPECT_LE(res.value_lo, s + r);
+    EXPECT_GE(res.value_hi, s + r);
+    EXPECT_LT(res.value_hi - res.value_lo, 0.05 * (s + r));
+    EXPECT_GT(res.stats.unsupported, 0u);
+  }
+}
+
+TEST(Torus, InactiveTorusChangesNothing) {
+  // The region (a small ball) lies inside the torus: the exact answer without it.
+  ss::Problem with, without;
+  for (ss::Problem* p : {&with, &without}) {
+    p->add_site({0, 0, 0.1});
+    p->add_site({0.1, 0.05, 0});
+  }
+  const int b1 = with.add_ball({0, 0.8, 0}, 0.3), t = with.add_spindle_torus({-0.5, 0, 0}, {0.5, 0, 0}, 1.4);
+  with.set_feasible_region(with.all_of({with.inside(b1), with.inside(t)}));
+  without.set_feasible_region(without.inside(without.add_ball({0, 0.8, 0}, 0.3)));
+  const ss::SolverResult a = ss::solve_branch_and_bound(with), b = ss::solve_branch_and_bound(without);
+  check_answer(with, a);
+  EXPECT_FALSE(a.approximate);
+  EXPECT_EQ(a.point, b.point);
+  EXPECT_EQ(a.value_lo, b.value_lo);
+  EXPECT_EQ(a.value_hi, b.value_hi);
+}
+
+TEST(Torus, OutsideTheTorusAndInfeasible) {
+  // Outside the torus but inside a ball around it: the optimum is exact when the torus
+  // is not active there.
+  ss::Problem p;
+  p.add_site({0, 0, 0});
+  const int ball = p.add_ball({0, 0, 0}, 1.0), torus = p.add_spindle_torus({-0.5, 0, 0}, {0.5, 0, 0}, 0.6);
+  p.set_feasible_region(p.all_of({p.inside(ball), p.outside(torus)}));
+  const ss::SolverResult r = ss::solve_branch_and_bound(p);
+  check_answer(p, r);
+  EXPECT_NEAR(r.value_lo, 1.0, 1e-12);
+  // A torus far from the ball: nothing is feasible.
+  ss::Problem q;
+  q.add_site({0, 0, 0});
+  const int b2 = q.add_ball({0, 0, 0}, 1.0), t2 = q.add_spindle_torus({5, 0, 0}, {6, 0, 0}, 0.6);
+  q.set_feasible_region(q.all_of({q.inside(b2), q.inside(t2)}));
+  EXPECT_EQ(ss::solve_branch_and_bound(q).status, Status::Infeasible);
+}
+
+TEST(Torus, RandomInstancesAgainstDenseSampling) {
+  st::Rng rng(st::test_seed(42));
+  const long instances = st::scaled(30);
+  int approximate = 0;
+  for (long inst = 0; inst < instances; ++inst) {
+    ss::Problem p;
+    const int n = static_cast<int>(rng.integer(2, 8));
+    for (int i = 0; i < n; ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+    const ss::Vec3 a{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+    const ss::Vec3 b{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+    const double l = std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    const int ball = p.add_ball({rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)}, rng.uniform(0.4, 1.0));
+    const int torus = p.add_spindle_torus(a, b, l * rng.uniform(0.55, 1.5));
+    p.set_feasible_region(p.all_of({p.inside(ball), p.inside(torus)}));
+    const ss::SolverResult r = ss::solve_branch_and_bound(p);
+    if (r.status != Status::Optimal) {
+      EXPECT_EQ(r.status, Status::Infeasible) << "instance " << inst;
+      continue;
+    }
+    check_answer(p, r);
+    approximate += r.approximate;
+    // No sample of the feasible set beats the enclosure's upper end.
+    const ss::Primitive& bp = p.primitives()[static_cast<std::size_t>(ball)];
+    for (int i = 0; i < 3000; ++i) {
+      const ss::Vec3 x{bp.v[0] + bp.s * rng.uniform(-1, 1), bp.v[1] + bp.s * rng.uniform(-1, 1),
+                       bp.v[2] + bp.s * rng.uniform(-1, 1)};
+      if (!p.contains_point(x)) continue;
+      EXPECT_LE(min_distance(p, x), r.value_hi * (1 + 1e-12)) << "instance " << inst << " sample " << i;
+    }
+  }
+  std::printf("%d of %ld answers approximate (optimum possibly on the torus surface)\n", approximate, instances);
+}
+
+TEST(Torus, ProblemFormat) {
+  const ss::Problem p = ss::parse_problem(
+      "site 0 0 0\n"
+      "ball B 0 0 0 3\n"
+      "torus T -0.5 0 0 0.5 0 0 1.4\n"
+      "region and(inside(B), inside(T))\n");
+  ASSERT_EQ(p.primitives().size(), 2u);
+  EXPECT_EQ(p.primitives()[1].kind, ss::Primitive::Kind::Torus);
+  EXPECT_TRUE(p.has_torus());
+  try {
+    ss::parse_problem("site 0 0 0\ntorus T 0 0 0 1 0 0 0.4\n");
+    FAIL() << "a generating radius below half the axis must be refused";
+  } catch (const ss::ProblemParseError& e) {
+    EXPECT_EQ(e.line(), 2u);
+  }
+}
