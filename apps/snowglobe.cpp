@@ -231,10 +231,11 @@ int run_mesh(const std::vector<std::string>& args) {
     if (st.by_branch[b]) std::printf(" %s %llu", rf::branch_name(static_cast<rf::Branch>(b)), static_cast<unsigned long long>(st.by_branch[b]));
   std::printf("\n");
   std::printf("engine      %llu tets processed, %llu stale, rejected %llu outside / %llu encroaching, "
-              "%llu boundary splits refused, %llu tets given up\n",
+              "%llu boundary splits refused, %llu boundary points off their facet, %llu tets given up\n",
               static_cast<unsigned long long>(st.tets_processed), static_cast<unsigned long long>(st.stale_entries),
               static_cast<unsigned long long>(st.rejected_outside), static_cast<unsigned long long>(st.rejected_encroaching),
-              static_cast<unsigned long long>(st.boundary_splits_refused), static_cast<unsigned long long>(st.unfixable));
+              static_cast<unsigned long long>(st.boundary_splits_refused),
+              static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
   if (st.solves)
     std::printf("snow globe  %llu built, %llu torus fallbacks, %llu sigma relaxations, %llu optimizer failures; "
                 "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated, %.3f s\n",
@@ -244,7 +245,8 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<double>(st.solver_forbidden) / static_cast<double>(st.solves),
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
                 st.solver_seconds);
-  std::printf("mesh        %zu vertices, %zu tets\n", q.vertices, q.tets);
+  std::printf("mesh        %zu vertices, %zu tets (%zu flat boundary tets left out)\n", q.vertices, q.tets,
+              r.flat_boundary_tets.size());
   std::printf("quality     dihedral [%.2f, %.2f] deg, max rho %.4f, min sigma %.5f (normalised %.4f)\n",
               q.min_dihedral_deg, q.max_dihedral_deg, q.max_rho, q.min_sigma, q.min_sigma_normalized);
   std::printf("bounds      %s: %zu tets with rho >= %g, %zu with sigma < %g\n",
@@ -271,7 +273,7 @@ int run_mesh(const std::vector<std::string>& args) {
     std::printf("wrote       %s (%zu events)\n", log_path.c_str(), log.size());
   }
   if (!output.empty()) {
-    core::write_tetgen(dt, output);
+    core::write_tetgen(dt, output, r.flat_boundary_tets);
     std::printf("wrote       %s.node, %s.ele\n", output.c_str(), output.c_str());
   }
   return r.budget_exhausted ? 5 : 0;

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <snowglobe/core/point_io.hpp>
 
 #include <charconv>
@@ -176,7 +177,9 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   }
 }
 
-void write_tetgen(const Delaunay& dt, const std::string& prefix) {
+void write_tetgen(const Delaunay& dt, const std::string& prefix) { write_tetgen(dt, prefix, {}); }
+
+void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip) {
   std::vector<std::uint32_t> number(dt.vertex_capacity(), 0);
   std::ostringstream node, ele;
   node.precision(17);
@@ -189,9 +192,12 @@ void write_tetgen(const Delaunay& dt, const std::string& prefix) {
     const double* p = dt.point(v);
     node << number[v] << "  " << p[0] << "  " << p[1] << "  " << p[2] << "\n";
   }
-  ele << dt.num_finite_tets() << "  4  0\n";
+  std::vector<TetId> sorted(skip.begin(), skip.end());
+  std::sort(sorted.begin(), sorted.end());
+  ele << dt.num_finite_tets() - sorted.size() << "  4  0\n";
   std::size_t k = 0;
   dt.for_each_finite_tet([&](TetId t) {
+    if (std::binary_search(sorted.begin(), sorted.end(), t)) return;
     const VertexId* v = dt.vertices(t);
     ele << ++k << "  " << number[v[0]] << "  " << number[v[1]] << "  " << number[v[2]] << "  "
         << number[v[3]] << "\n";

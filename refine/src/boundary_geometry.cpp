@@ -43,6 +43,7 @@ bool exact_double(const Rational& r, double& out) {
 // Offsets in ulps, nearest first: 0, 1, -1, 2, -2, ...
 constexpr int kSnapUlps = 4;
 double step_ulps(double x, int k) {
+  if (x == 0) return x;  // the ulps of 0 are subnormal, outside the predicates' range
   for (; k > 0; --k) x = std::nextafter(x, INFINITY);
   for (; k < 0; ++k) x = std::nextafter(x, -INFINITY);
   return x;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <snowglobe/solver/number.hpp>
+
 namespace snowglobe::refine {
 
 namespace {
@@ -21,9 +23,35 @@ bool circumcenter(const double* a, const double* b, const double* c, const doubl
   const V3 u = sub(b, a), v = sub(c, a), w = sub(d, a);
   const V3 vw = cross(v, w), wu = cross(w, u), uv = cross(u, v);
   const double det = dot(u, vw);
-  if (det == 0.0 || !std::isfinite(det)) return false;
-  const double uu = dot(u, u), vv = dot(v, v), ww = dot(w, w), s = 0.5 / det;
-  for (int k = 0; k < 3; ++k) centre[k] = a[k] + s * (uu * vw[k] + vv * wu[k] + ww * uv[k]);
+  const double mag = std::fabs(u[0] * vw[0]) + std::fabs(u[1] * vw[1]) + std::fabs(u[2] * vw[2]);
+  if (std::isfinite(det) && std::fabs(det) > 1e-10 * mag) {
+    const double uu = dot(u, u), vv = dot(v, v), ww = dot(w, w), s = 0.5 / det;
+    for (int k = 0; k < 3; ++k) centre[k] = a[k] + s * (uu * vw[k] + vv * wu[k] + ww * uv[k]);
+    return true;
+  }
+  // Nearly flat: the double determinant has no correct digit left (or is 0 for a tet
+  // that is not flat), so the same formula in exact rationals, rounded once.
+  using solver::Rational;
+  using RV = std::array<Rational, 3>;
+  auto rsub = [](const double* p, const double* q) {
+    return RV{solver::to_rational(p[0]) - solver::to_rational(q[0]), solver::to_rational(p[1]) - solver::to_rational(q[1]),
+              solver::to_rational(p[2]) - solver::to_rational(q[2])};
+  };
+  auto rcross = [](const RV& x, const RV& y) {
+    return RV{x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
+  };
+  auto rdot = [](const RV& x, const RV& y) { return Rational(x[0] * y[0] + x[1] * y[1] + x[2] * y[2]); };
+  const RV U = rsub(b, a), V = rsub(c, a), W = rsub(d, a);
+  const RV VW = rcross(V, W), WU = rcross(W, U), UV = rcross(U, V);
+  const Rational D = rdot(U, VW);
+  if (D == 0) return false;
+  const Rational UU = rdot(U, U), VV = rdot(V, V), WW = rdot(W, W);
+  double out[3];
+  for (int k = 0; k < 3; ++k) {
+    out[k] = solver::to_double(solver::to_rational(a[k]) + (UU * VW[k] + VV * WU[k] + WW * UV[k]) / (2 * D));
+    if (!std::isfinite(out[k])) return false;
+  }
+  for (int k = 0; k < 3; ++k) centre[k] = out[k];
   return true;
 }
 

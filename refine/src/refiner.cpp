@@ -16,6 +16,7 @@
 #include <snowglobe/predicates/orient.hpp>
 
 #include "boundary_geometry.hpp"
+#include "domain.hpp"
 
 namespace snowglobe::refine {
 
@@ -63,6 +64,7 @@ using core::TetId;
 using core::VertexId;
 using core::kGhost;
 using core::kNone;
+using detail::Feature;
 using detail::P3;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -135,10 +137,7 @@ class Engine {
     const auto start = std::chrono::steady_clock::now();
     if (m_.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
     m_.set_debug_checks(p_.debug_checks);
-    boundary_.assign(m_.vertex_capacity(), 0);
-    for (TetId t = 0; t < m_.tet_capacity(); ++t)
-      if (!m_.is_dead(t) && m_.is_ghost(t))
-        for (int i = 0; i < 3; ++i) boundary_[m_.vertices(t)[i]] = 1;
+    domain_.init(m_);
     gen_.assign(m_.tet_capacity(), 0);
     std::vector<TetId> all;
     m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
@@ -168,8 +167,11 @@ class Engine {
     }
     m_.set_debug_checks(false);
     stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m_.for_each_finite_tet([&](TetId t) {
+      if (domain_.flat(m_, t)) result.flat_boundary_tets.push_back(t);
+    });
     result.stats = stats_;
-    result.quality = measure_quality(m_, p_);
+    result.quality = measure_quality(m_, p_, result.flat_boundary_tets);
     return result;
   }
 
@@ -190,6 +192,7 @@ class Engine {
   }
 
   void consider(TetId t) {
+    if (domain_.flat(m_, t)) return;
     const VertexId* v = m_.vertices(t);
     const double* p[4] = {m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), m_.point(v[3])};
     const Measure q = measure(p);
@@ -221,21 +224,17 @@ class Engine {
     t.circumcentre = q.centre;
     poor(q, t.sliver);
 
-    Placement pl = s_.place(ctx_, t);
-    if (!std::isfinite(pl.point[0]) || !std::isfinite(pl.point[1]) || !std::isfinite(pl.point[2])) {
+    const Placement pl = s_.place(ctx_, t);
+    const double* x = pl.point.data();
+    if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
       ++stats_.unfixable;
       return;
     }
-    const core::Location loc = m_.locate(pl.point.data(), v[0]);
-    if (loc.vertex != kNone) {
-      ++stats_.unfixable;
-      return;
-    }
-    if (loc.outside) {
+    if (!domain_.strictly_inside(x)) {
+      // Outside (or on) the domain's boundary: split the subfacet it lies beyond.
       ++stats_.rejected_outside;
-      const VertexId* g = m_.vertices(loc.tet);
-      const Key3 k = tri_key(g[0], g[1], g[2]);
-      if (refused_.count(k)) {
+      const Key3 k = nearest_subfacet(x, v[0]);
+      if (k[0] == kNone || refused_.count(k)) {
         ++stats_.unfixable;
         return;
       }
@@ -243,8 +242,13 @@ class Engine {
       queue_.push(e);
       return;
     }
+    const core::Location loc = m_.locate(x, v[0]);
+    if (loc.vertex != kNone) {
+      ++stats_.unfixable;
+      return;
+    }
     std::vector<Key3> segs, tris;
-    encroached(pl.point.data(), v[0], segs, tris);
+    encroached(x, v[0], segs, tris);
     if (!segs.empty() || !tris.empty()) {
       ++stats_.rejected_encroaching;
       bool any = false;
@@ -256,14 +260,103 @@ class Engine {
       else ++stats_.unfixable;
       return;
     }
-    insert(pl.point, pl.branch, e.key, v[0], false);
+    insert(pl.point, pl.branch, e.key, v[0], Feature{});
   }
 
   // --- Boundary --------------------------------------------------------------------------
-  bool on_boundary(VertexId v) const { return v < boundary_.size() && boundary_[v]; }
+  // The subfacets (faces between a domain tet and a ghost or flat tet) and subsegments
+  // that x lies strictly inside the diametral balls of, among the faces and edges of x's
+  // cavity.
+  void encroached(const double* x, VertexId hint, std::vector<Key3>& segs, std::vector<Key3>& tris) {
+    cavity_.clear();
+    m_.conflict_region(x, cavity_, hint);
+    std::set<Key3> seen;
+    for (TetId c : cavity_) {
+      const VertexId* v = m_.vertices(c);
+      for (int f = 0; f < 4; ++f) {
+        const TetId u = core::tet_of(m_.neighbors(c)[f]);
+        // The subfacet between a domain tet and a ghost or flat one, seen from either.
+        const bool here = domain_.domain_tet(m_, c) && domain_.boundary_face(m_, c, f);
+        const bool there = !domain_.domain_tet(m_, c) && domain_.domain_tet(m_, u);
+        if (!here && !there) continue;
+        const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], d = v[core::kFacetVertex[f][2]];
+        if (a == core::kGhost || b == core::kGhost || d == core::kGhost) continue;
+        const Key3 k = tri_key(a, b, d);
+        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(d), x))
+          tris.push_back(k);
+      }
+      if (m_.is_ghost(c)) continue;
+      for (const auto& e : kTetEdges) {
+        const VertexId a = v[e[0]], b = v[e[1]];
+        if (domain_.subsegment(a, b) < 0) continue;
+        const Key3 k = seg_key(a, b);
+        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), x)) segs.push_back(k);
+      }
+    }
+  }
 
-  // The tets around edge ab, starting from t (which contains both); the non-ab vertices
-  // of each are reported. False if the walk does not close (a bug guard).
+  // The subfacet a point outside the domain is nearest to (by the distance to its
+  // diametral ball), searching outwards from where the point lies; {kNone} if none.
+  Key3 nearest_subfacet(const double* x, VertexId hint) {
+    const core::Location loc = m_.locate(x, hint);
+    if (loc.tet == kNone) return {kNone, kNone, kNone};
+    std::vector<TetId> stack{loc.tet};
+    std::unordered_set<TetId> seen{loc.tet};
+    Key3 best = {kNone, kNone, kNone};
+    double best_gap = kInf;
+    for (std::size_t steps = 0; !stack.empty() && steps < 2000; ++steps) {
+      const TetId c = stack.back();
+      stack.pop_back();
+      const bool dom = domain_.domain_tet(m_, c);
+      const VertexId* v = m_.vertices(c);
+      for (int f = 0; f < 4; ++f) {
+        const TetId u = core::tet_of(m_.neighbors(c)[f]);
+        if (dom && domain_.boundary_face(m_, c, f)) {
+          const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], d = v[core::kFacetVertex[f][2]];
+          P3 cc;
+          double r;
+          if (triangle_circumcircle(m_.point(a), m_.point(b), m_.point(d), cc, r)) {
+            const double gap = std::hypot(cc[0] - x[0], cc[1] - x[1], cc[2] - x[2]) - r;
+            if (gap < best_gap) best_gap = gap, best = tri_key(a, b, d);
+          }
+        }
+        if (seen.insert(u).second && (best_gap > 0 || stack.size() < 64)) stack.push_back(u);
+      }
+    }
+    return best;
+  }
+
+  // A domain tet with the face k on the boundary (the tet across ghost or flat), or kNone.
+  TetId boundary_tet(const Key3& k, int& facet) {
+    m_.incident_tets(k[0], scratch_);
+    for (TetId t : scratch_) {
+      if (!domain_.domain_tet(m_, t)) continue;
+      const VertexId* v = m_.vertices(t);
+      for (int f = 0; f < 4; ++f) {
+        if (v[f] == k[0] || v[f] == k[1] || v[f] == k[2]) continue;
+        int hits = 0;
+        for (int i = 0; i < 4; ++i) hits += v[i] == k[0] || v[i] == k[1] || v[i] == k[2];
+        if (hits == 3 && domain_.boundary_face(m_, t, f)) {
+          facet = f;
+          return t;
+        }
+      }
+    }
+    return kNone;
+  }
+  // A finite tet with edge ab, or kNone (the edge is missing).
+  TetId edge_tet(VertexId a, VertexId b) {
+    m_.incident_tets(a, scratch_);
+    for (TetId t : scratch_) {
+      if (m_.is_ghost(t)) continue;
+      const VertexId* v = m_.vertices(t);
+      if (std::find(v, v + 4, b) != v + 4) return t;
+    }
+    return kNone;
+  }
+
+  // The tets around edge ab, starting from t (which contains both); f sees each with its
+  // two other vertices. False if the walk does not close (a bug guard).
   template <class F>
   bool around_edge(TetId t, VertexId a, VertexId b, F&& f) const {
     auto others = [&](TetId u, VertexId& x, VertexId& y) {
@@ -290,104 +383,49 @@ class Engine {
     return false;
   }
 
-  // Whether the mesh edge ab (of tet t) is a subsegment: a hull edge whose two hull
-  // triangles are not coplanar. Exact.
-  bool subsegment(TetId t, VertexId a, VertexId b) const {
-    if (!on_boundary(a) || !on_boundary(b)) return false;
-    VertexId c[2] = {kNone, kNone};
-    int n = 0;
-    around_edge(t, a, b, [&](TetId u, VertexId x, VertexId y) {
-      if (!m_.is_ghost(u) || n >= 2) return;
-      c[n++] = x == kGhost ? y : x;
-    });
-    if (n < 2) return false;
-    return predicates::orient3d(m_.point(a), m_.point(b), m_.point(c[0]), m_.point(c[1])) != predicates::Sign::Zero;
-  }
-
-  // The subsegments and subfacets that x (not a vertex) lies strictly inside the
-  // diametral balls of, among the boundary elements of x's cavity.
-  void encroached(const double* x, VertexId hint, std::vector<Key3>& segs, std::vector<Key3>& tris) {
-    cavity_.clear();
-    m_.conflict_region(x, cavity_, hint);
-    std::set<Key3> seen;
-    for (TetId c : cavity_) {
-      const VertexId* v = m_.vertices(c);
-      if (m_.is_ghost(c)) {
-        const Key3 k = tri_key(v[0], v[1], v[2]);
-        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), x))
-          tris.push_back(k);
-        continue;
-      }
-      for (int f = 0; f < 4; ++f) {
-        if (!m_.is_ghost(core::tet_of(m_.neighbors(c)[f]))) continue;
-        const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], d = v[core::kFacetVertex[f][2]];
-        const Key3 k = tri_key(a, b, d);
-        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(d), x))
-          tris.push_back(k);
-      }
-      for (const auto& e : kTetEdges) {
-        const VertexId a = v[e[0]], b = v[e[1]];
-        const Key3 k = seg_key(a, b);
-        if (!on_boundary(a) || !on_boundary(b) || !seen.insert(k).second) continue;
-        if (detail::in_diametral_ball(m_.point(a), m_.point(b), x) && subsegment(c, a, b)) segs.push_back(k);
-      }
-    }
-  }
-
-  // A tet containing the vertices of k (kNone entries ignored), or kNone.
-  TetId find_tet(const Key3& k, bool want_hull_face) {
-    m_.incident_tets(k[0], scratch_);
-    for (TetId t : scratch_) {
-      const VertexId* v = m_.vertices(t);
-      auto has = [&](VertexId w) { return w == kNone || std::find(v, v + 4, w) != v + 4; };
-      if (!has(k[1]) || !has(k[2])) continue;
-      if (want_hull_face && m_.is_ghost(t)) return t;
-      if (!want_hull_face && !m_.is_ghost(t)) return t;
-    }
-    return kNone;
-  }
-
   void split_segment(const Key3& k, bool forced) {
-    const TetId t = find_tet(k, false);
-    if (t == kNone || !subsegment(t, k[0], k[1])) return;  // split already
+    const int seg = domain_.subsegment(k[0], k[1]);
+    if (seg < 0) return;  // split already
     const double *a = m_.point(k[0]), *b = m_.point(k[1]);
-    bool enc = forced;
+    const TetId t = edge_tet(k[0], k[1]);
+    bool enc = forced || t == kNone;  // a missing subsegment is encroached
     if (!enc) around_edge(t, k[0], k[1], [&](TetId, VertexId x, VertexId y) {
       for (VertexId w : {x, y})
         if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
     });
     if (!enc) return;
     P3 mid = {a[0] + 0.5 * (b[0] - a[0]), a[1] + 0.5 * (b[1] - a[1]), a[2] + 0.5 * (b[2] - a[2])};
-    if (!detail::snap_to_line(a, b, mid) || mid == P3{a[0], a[1], a[2]} || mid == P3{b[0], b[1], b[2]}) {
-      refuse(k);
+    if (!detail::snap_to_line(a, b, mid)) ++stats_.boundary_points_rounded;
+    if (mid == P3{a[0], a[1], a[2]} || mid == P3{b[0], b[1], b[2]}) {
+      refuse(k);  // a and b are neighbouring doubles
       return;
     }
-    insert(mid, Branch::SegmentSplit, 0.0, k[0], true);
+    const VertexId m = insert(mid, Branch::SegmentSplit, 0.0, k[0], Feature{Feature::Segment, static_cast<std::uint32_t>(seg)});
+    if (m != kNone) domain_.split_subsegment(k[0], k[1], m, seg);
   }
 
   void split_facet(const Key3& k, bool forced) {
-    const TetId g = find_tet(k, true);
-    if (g == kNone) return;  // no longer a hull triangle: split already
-    const TetId inner = core::tet_of(m_.neighbors(g)[3]);
-    const VertexId* iv = m_.vertices(inner);
+    int f = -1;
+    const TetId t = boundary_tet(k, f);
+    if (t == kNone) return;  // no longer a subfacet: split already
     const double *a = m_.point(k[0]), *b = m_.point(k[1]), *c = m_.point(k[2]);
-    VertexId apex = kNone;
-    for (int i = 0; i < 4; ++i)
-      if (iv[i] != k[0] && iv[i] != k[1] && iv[i] != k[2]) apex = iv[i];
-    if (!forced && (apex == kNone || !detail::in_diametral_ball(a, b, c, m_.point(apex)))) return;
+    if (!forced && !detail::in_diametral_ball(a, b, c, m_.point(m_.vertices(t)[f]))) return;
+    const int facet = domain_.common_facet(k.data(), 3);
     P3 cc;
     double r;
-    if (!triangle_circumcircle(a, b, c, cc, r) || !detail::snap_to_plane(a, b, c, cc)) {
+    if (facet < 0 || !triangle_circumcircle(a, b, c, cc, r)) {
       refuse(k);
       return;
     }
+    const auto& plane = domain_.facet_plane(facet);
+    if (!detail::snap_to_plane(plane[0].data(), plane[1].data(), plane[2].data(), cc)) ++stats_.boundary_points_rounded;
+    // Ruppert's rule: a subfacet circumcentre that encroaches a subsegment splits the
+    // subsegment instead (and then the subfacet is looked at again).
     const core::Location loc = m_.locate(cc.data(), k[0]);
     if (loc.vertex != kNone) {
       refuse(k);
       return;
     }
-    // Ruppert's rule: a subfacet circumcentre that encroaches a subsegment splits the
-    // subsegment instead (and then the subfacet is looked at again).
     std::vector<Key3> segs, tris;
     encroached(cc.data(), k[0], segs, tris);
     bool any = false;
@@ -397,11 +435,11 @@ class Engine {
       facets_.push_back({k, forced});
       return;
     }
-    if (loc.outside) {
-      refuse(k);  // outside, yet no subsegment to blame: leave it
+    if (!domain_.inside_or_on(cc.data(), facet)) {
+      refuse(k);  // beyond another facet, yet no subsegment to blame: leave it
       return;
     }
-    insert(cc, Branch::FacetSplit, 0.0, k[0], true);
+    insert(cc, Branch::FacetSplit, 0.0, k[0], Feature{Feature::Facet, static_cast<std::uint32_t>(facet)});
   }
 
   void refuse(const Key3& k) {
@@ -409,25 +447,42 @@ class Engine {
   }
 
   // --- Insertion -------------------------------------------------------------------------
-  void insert(const P3& x, Branch branch, double key, VertexId hint, bool on_boundary_point) {
+  VertexId insert(const P3& x_in, Branch branch, double key, VertexId hint, Feature feature) {
+    // Coordinates below the predicates' range (rounding next to 0 can produce subnormals)
+    // are 0 for any mesh the range admits.
+    P3 x = x_in;
+    for (double& c : x)
+      if (std::fabs(c) < 0x1p-140) c = 0.0;
     InsertionEvent ev;
     if (log_) {
       const VertexId nv = m_.nearest_vertex(x.data(), hint);
       const double* q = m_.point(nv);
       ev.nearest = std::sqrt((x[0] - q[0]) * (x[0] - q[0]) + (x[1] - q[1]) * (x[1] - q[1]) + (x[2] - q[2]) * (x[2] - q[2]));
     }
+    // Subsegments among the cavity's edges: an insertion off the exact boundary can take
+    // one out of the mesh, and a missing subsegment must be split.
+    cavity_.clear();
+    m_.conflict_region(x.data(), cavity_, hint);
+    at_risk_.clear();
+    for (TetId c : cavity_) {
+      if (m_.is_ghost(c)) continue;
+      const VertexId* v = m_.vertices(c);
+      for (const auto& e : kTetEdges)
+        if (domain_.subsegment(v[e[0]], v[e[1]]) >= 0) at_risk_.push_back(seg_key(v[e[0]], v[e[1]]));
+    }
     const core::InsertResult r = m_.insert(x.data(), hint);
     if (!r.inserted) {
       ++stats_.unfixable;
-      return;
+      return kNone;
     }
     ++stats_.steiner;
     ++stats_.by_branch[static_cast<int>(branch)];
     m_.set_payload(r.vertex, kPayloadSteiner);
-    if (boundary_.size() <= r.vertex) boundary_.resize(r.vertex + 1, 0);
-    boundary_[r.vertex] = on_boundary_point ? 1 : 0;
+    domain_.add_vertex(r.vertex, feature);
     pushed_min_ = kInf;
     examine(m_.last_new_tets());
+    for (const Key3& k : at_risk_)
+      if (domain_.subsegment(k[0], k[1]) >= 0 && edge_tet(k[0], k[1]) == kNone) segments_.push_back({k, true});
     if (log_) {
       ev.key = key;
       ev.point = x;
@@ -436,34 +491,38 @@ class Engine {
       ev.min_pushed_key = pushed_min_;
       log_->push_back(ev);
     }
+    return r.vertex;
   }
 
   // New (or initial) tets: queue the poor ones, and the boundary elements on them that
-  // their vertices encroach. For a hull triangle the apex of its inner tet decides (if
-  // any vertex is inside the diametral ball, that apex is); for a subsegment, the link
+  // their vertices encroach. For a subfacet the apex of its domain tet decides (if any
+  // vertex is inside the diametral ball, that apex is); for a subsegment, the link
   // vertices, each seen from some new tet around it.
   void examine(const std::vector<TetId>& tets) {
     if (gen_.size() < m_.tet_capacity()) gen_.resize(m_.tet_capacity(), 0);
     for (TetId t : tets) ++gen_[t];
     for (TetId t : tets) {
-      if (m_.is_dead(t) || m_.is_ghost(t)) continue;
+      if (!domain_.domain_tet(m_, t)) continue;
       consider(t);
       const VertexId* v = m_.vertices(t);
       for (int f = 0; f < 4; ++f) {
-        if (!m_.is_ghost(core::tet_of(m_.neighbors(t)[f]))) continue;
+        if (!domain_.boundary_face(m_, t, f)) continue;
         const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], c = v[core::kFacetVertex[f][2]];
         if (detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(c), m_.point(v[f])))
           facets_.push_back({tri_key(a, b, c), false});
       }
       for (const auto& e : kTetEdges) {
         const VertexId a = v[e[0]], b = v[e[1]];
-        if (!on_boundary(a) || !on_boundary(b)) continue;
-        bool enc = false;
+        if (domain_.subsegment(a, b) < 0) continue;
         for (int i = 0; i < 4; ++i)
-          if (v[i] != a && v[i] != b && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(v[i]))) enc = true;
-        if (enc && subsegment(t, a, b)) segments_.push_back({seg_key(a, b), false});
+          if (v[i] != a && v[i] != b && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(v[i]))) {
+            segments_.push_back({seg_key(a, b), false});
+            break;
+          }
       }
     }
+    // A flat tet created next to a domain tet turns that tet's face into a subfacet,
+    // which the loop above saw from the domain side; nothing else to do for flat tets.
   }
 
   Delaunay& m_;
@@ -473,12 +532,13 @@ class Engine {
   RefineStats stats_;
   std::mt19937_64 rng_;
   StrategyContext ctx_;
+  detail::Domain domain_;
   std::priority_queue<Entry> queue_;
   std::deque<Split> segments_, facets_;
   std::set<Key3> refused_;
   std::vector<std::uint32_t> gen_;
-  std::vector<std::uint8_t> boundary_;
   std::vector<TetId> cavity_, scratch_;
+  std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
 };
 
@@ -492,7 +552,7 @@ void add(Histogram& h, double x) {
 
 }  // namespace
 
-FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params) {
+FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params, std::span<const core::TetId> skip) {
   FinalQuality fq;
   fq.vertices = mesh.num_vertices();
   fq.dihedral_deg = make_hist(0, 5, 36);
@@ -501,6 +561,7 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
   fq.min_dihedral_deg = 180, fq.min_sigma = kInf, fq.min_sigma_normalized = kInf;
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   mesh.for_each_finite_tet([&](TetId t) {
+    if (std::binary_search(skip.begin(), skip.end(), t)) return;
     const VertexId* v = mesh.vertices(t);
     const TetQuality q = tet_quality(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]));
     ++fq.tets;

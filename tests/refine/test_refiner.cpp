@@ -239,24 +239,54 @@ TEST(Refiner, GradedClusterInput) {
   check_log(log, params);
 }
 
-TEST(Refiner, GeneralConvexHullTerminates) {
-  // A rotated box: its facets are not axis-parallel, so boundary points can rarely be
-  // placed exactly on them; the engine refuses those splits, counts them, and stops.
-  std::vector<double> xyz = box_points(100, st::test_seed(4));
+TEST(Refiner, FacetsThatAreNotAxisParallel) {
+  // A rotated box and an icosahedron: boundary points can rarely be placed exactly on
+  // these facets; the flat boundary tets a rounding error leaves are outside the domain,
+  // and the domain's tets meet the bounds.
+  std::vector<double> box = box_points(40, st::test_seed(4));
   const double a = 0.3, ca = std::cos(a), sa = std::sin(a);
-  for (std::size_t i = 0; i < xyz.size(); i += 3) {
-    const double x = xyz[i], y = xyz[i + 1];
-    xyz[i] = ca * x - sa * y, xyz[i + 1] = sa * x + ca * y;
+  for (std::size_t i = 0; i < box.size(); i += 3) {
+    const double x = box[i], y = box[i + 1];
+    box[i] = ca * x - sa * y, box[i + 1] = sa * x + ca * y;
   }
-  sc::Delaunay dt;
-  dt.insert_range(xyz);
-  sr::RefineParams params;
-  params.strategy = sr::StrategyKind::Circumcenter;
-  const sr::RefineResult r = sr::refine(dt, params);
-  EXPECT_FALSE(r.budget_exhausted);
-  EXPECT_TRUE(sc::check_validity(dt).valid());
-  std::printf("rotated box: %llu boundary splits refused, %zu tets above rho_bar of %zu\n",
-              static_cast<unsigned long long>(r.stats.boundary_splits_refused), r.quality.poor_rho, r.quality.tets);
+  std::vector<double> ico;
+  const double g = (1 + std::sqrt(5.0)) / 2;
+  for (double u : {-1.0, 1.0})
+    for (double w : {-g, g}) ico.insert(ico.end(), {0, u, w, u, w, 0, w, 0, u});
+  st::Rng rng(st::test_seed(6));
+  for (int i = 0; i < 30; ++i) ico.insert(ico.end(), {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)});
+  for (const auto* input : {&box, &ico})
+    for (sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::SnowGlobeDistance}) {
+      sc::Delaunay dt;
+      dt.insert_range(*input);
+      sr::RefineParams params;
+      params.strategy = kind;
+      params.rho_bar = kind == sr::StrategyKind::Circumcenter ? 1.4 : 1.6;
+      const sr::RefineResult r = sr::refine(dt, params);
+      EXPECT_FALSE(r.budget_exhausted);
+      EXPECT_EQ(r.quality.poor_rho, 0u);
+      if (kind != sr::StrategyKind::Circumcenter) {
+        EXPECT_EQ(r.quality.slivers, 0u);
+      }
+      EXPECT_EQ(r.stats.unfixable, 0u);
+      EXPECT_TRUE(sc::check_validity(dt).valid());
+      EXPECT_GT(r.stats.boundary_points_rounded, 0u);
+      // Flat boundary tets: finite, four vertices on the boundary, next to nothing
+      // but a negligible volume.
+      double flat_volume = 0, total = 0;
+      dt.for_each_finite_tet([&](sc::TetId t) {
+        const sc::VertexId* v = dt.vertices(t);
+        total += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
+      });
+      for (sc::TetId t : r.flat_boundary_tets) {
+        const sc::VertexId* v = dt.vertices(t);
+        flat_volume += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
+      }
+      EXPECT_LT(flat_volume, 1e-12 * total);
+      std::printf("%s, %s: %zu flat boundary tets left out, %llu boundary points rounded\n",
+                  input == &box ? "rotated box" : "icosahedron", sr::strategy_name(kind), r.flat_boundary_tets.size(),
+                  static_cast<unsigned long long>(r.stats.boundary_points_rounded));
+    }
 }
 
 TEST(Refiner, BudgetStopsTheLoop) {

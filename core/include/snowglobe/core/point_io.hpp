@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <stdexcept>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,8 @@ PointSet read_points(const std::string& path);
 // Writes PREFIX.node and PREFIX.ele of the finite tets; vertices not in the
 // triangulation (duplicates, removed) are left out and the rest renumbered from 1.
 void write_tetgen(const Delaunay& dt, const std::string& prefix);
+// The same without the finite tets in skip (distinct ids; e.g. refine's flat boundary tets).
+void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip);
 
 // Writes text to path through a temporary file and an atomic rename.
 void write_file_atomically(const std::string& path, const std::string& text);

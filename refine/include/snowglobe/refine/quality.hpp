@@ -33,8 +33,10 @@ inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, 
 // All measures of the tet (a, b, c, d). O(1).
 TetQuality tet_quality(const double* a, const double* b, const double* c, const double* d);
 
-// The circumcentre, approximately (relative to a, for accuracy). Returns false, leaving
-// centre untouched, when the tet is flat.
+// The circumcentre, approximately (relative to a, for accuracy); for nearly flat tets,
+// where the double determinant is mostly rounding error, computed in exact rationals
+// and rounded once. Returns false, leaving centre untouched, when the tet is exactly flat
+// or the centre overflows.
 bool circumcenter(const double* a, const double* b, const double* c, const double* d, double centre[3]);
 
 }  // namespace snowglobe::refine

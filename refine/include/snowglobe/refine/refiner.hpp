@@ -11,14 +11,16 @@
 // that circumcentre encroaches a subsegment, the subsegment). So every vertex stays in
 // the domain.
 //
-// The boundary is the current convex hull, read off the mesh with exact predicates: a
-// subfacet is a hull triangle, a subsegment a hull edge whose two hull triangles are not
-// coplanar. That stays true only if every boundary Steiner point lies exactly on its
-// facet or segment, so boundary points are snapped to a nearby double exactly on it
-// (always possible on axis-parallel facets, usually on others); when no such double is
-// found nearby the split is refused and counted (RefineStats::boundary_splits_refused)
-// and the poor tets near it may remain.
-//
+// The boundary is read off the initial mesh with exact predicates: facets are maximal
+// coplanar groups of hull triangles, segments the hull edges between two facets; every
+// vertex remembers the facet or segment it was placed on. A boundary Steiner point is
+// snapped to a double exactly on its facet or segment when there is one within a few
+// ulps (always on axis-parallel facets, rarely on others); otherwise it stays a rounding
+// error off the plane, and the hull grows or shrinks by flat tets whose four vertices all
+// lie on one facet. Those "flat boundary tets" are not part of the domain: never queued,
+// left out of the quality figures and of the output (RefineResult::flat_boundary_tets),
+// and the faces between them and domain tets are subfacets like hull triangles.
+
 // The paper's guarantees are not relied on: an insertion budget (max_steiner) stops the
 // loop, and RefineResult says whether the mesh met the bounds.
 
@@ -112,7 +114,8 @@ struct RefineStats {
   std::uint64_t by_branch[kBranchCount] = {};
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
-  std::uint64_t boundary_splits_refused = 0;  // no double exactly on the facet/segment nearby
+  std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
+  std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
@@ -126,6 +129,10 @@ struct RefineStats {
 
 struct RefineResult {
   bool budget_exhausted = false;
+  // Finite tets of the Delaunay mesh outside the domain: flat tets whose four vertices
+  // lie on one input facet (see the top of this header). Sorted; empty when every
+  // boundary point landed exactly on its facet. Valid until the mesh changes.
+  std::vector<core::TetId> flat_boundary_tets;
   RefineStats stats;
   FinalQuality quality;
 };
@@ -148,7 +155,9 @@ class SteinerStrategy;
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, SteinerStrategy& strategy,
                     EventLog* log = nullptr);
 
-// The quality summary of the finite tets of a mesh against the bounds of params.
-FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params);
+// The quality summary of the finite tets of a mesh, except those in skip (sorted),
+// against the bounds of params.
+FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& params,
+                             std::span<const core::TetId> skip = {});
 
 }  // namespace snowglobe::refine

@@ -1,0 +1,85 @@
+#pragma once
+// The domain of refiner.cpp: the convex hull of the input points as a small PLC read off
+// the initial mesh with exact predicates — facets (maximal coplanar groups of hull
+// triangles), segments (hull edges between two facets) — and, for every vertex, the
+// boundary feature it lies on.
+//
+// Why the features, and not just the current hull: a Steiner point meant for a facet
+// lies on it exactly only when its plane passes through a double near the wanted
+// point (axis-parallel facets always do, others rarely). A point a rounding error off
+// the plane changes the hull by flat tets whose four vertices all belong to one facet.
+// Those tets are not part of the domain ("flat boundary tets": never queued, never
+// written); the faces between them and the domain's tets are subfacets like hull
+// triangles. Subsegments are kept explicitly for the same reason.
+
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include <snowglobe/core/delaunay.hpp>
+
+namespace snowglobe::refine::detail {
+
+using core::TetId;
+using core::VertexId;
+
+struct Feature {
+  enum Kind : std::uint8_t { Interior, Input, Segment, Facet };
+  Kind kind = Interior;
+  std::uint32_t id = 0;  // segment or facet id (Input: unused)
+};
+
+class Domain {
+ public:
+  // Reads facets and segments from the hull of mesh (dimension 3). O(n).
+  void init(const core::Delaunay& mesh);
+
+  void add_vertex(VertexId v, Feature f);
+  Feature feature(VertexId v) const { return v < features_.size() ? features_[v] : Feature{}; }
+  bool on_boundary(VertexId v) const { return feature(v).kind != Feature::Interior; }
+  bool on_facet(VertexId v, int facet) const;
+  // A facet holding all n vertices, or -1.
+  int common_facet(const VertexId* v, int n) const;
+
+  // A finite tet all of whose vertices lie on one facet (flat: not in the domain).
+  bool flat(const core::Delaunay& mesh, TetId t) const;
+  bool domain_tet(const core::Delaunay& mesh, TetId t) const { return mesh.is_finite(t) && !flat(mesh, t); }
+  // Whether facet f of domain tet t is a subfacet: the tet across is a ghost or flat.
+  bool boundary_face(const core::Delaunay& mesh, TetId t, int f) const {
+    const TetId u = core::tet_of(mesh.neighbors(t)[f]);
+    return mesh.is_ghost(u) || flat(mesh, u);
+  }
+
+  // Exact: x strictly inside the input hull / not beyond any facet plane except `skip`.
+  bool strictly_inside(const double* x) const;
+  bool inside_or_on(const double* x, int skip = -1) const;
+
+  std::size_t num_facets() const { return facet_plane_.size(); }
+  // Three input points spanning facet f's plane, oriented so the domain is negative.
+  const std::array<std::array<double, 3>, 3>& facet_plane(int f) const { return facet_plane_[static_cast<std::size_t>(f)]; }
+
+  // Subsegments: registered vertex pairs on a segment.
+  static std::uint64_t key(VertexId a, VertexId b) {
+    if (a > b) std::swap(a, b);
+    return (std::uint64_t{a} << 32) | b;
+  }
+  // The segment id of subsegment ab, or -1 if ab is not one.
+  int subsegment(VertexId a, VertexId b) const {
+    const auto it = subsegments_.find(key(a, b));
+    return it == subsegments_.end() ? -1 : static_cast<int>(it->second);
+  }
+  // ab (a subsegment of segment s) was split at m.
+  void split_subsegment(VertexId a, VertexId b, VertexId m, int s);
+  std::size_t num_segments() const { return segment_facets_.size(); }
+  std::size_t num_subsegments() const { return subsegments_.size(); }
+
+ private:
+  std::vector<Feature> features_;
+  std::vector<std::vector<int>> input_facets_;  // per input vertex (empty: interior)
+  std::vector<std::array<int, 2>> segment_facets_;
+  std::vector<std::array<std::array<double, 3>, 3>> facet_plane_;
+  std::unordered_map<std::uint64_t, std::uint32_t> subsegments_;
+};
+
+}  // namespace snowglobe::refine::detail
