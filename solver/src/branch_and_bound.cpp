@@ -1,7 +1,7 @@
 // Spatial branch and bound in front of the certified enumeration (kkt_enumerator.hpp).
 #include "kkt_internal.hpp"
 
-#include <queue>
+#include <algorithm>
 #include <set>
 #include <unordered_set>
 
@@ -99,20 +99,27 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     return tried_packed.insert({a, b}).second;
   };
   std::vector<int> K, M;
-  std::priority_queue<Box> queue;
+  // A binary heap on a vector (std::priority_queue's top() can only be copied out, and a
+  // box carries three vectors).
+  std::vector<Box> queue;
+  auto push = [&](Box&& b) {
+    queue.push_back(std::move(b));
+    std::push_heap(queue.begin(), queue.end());
+  };
   {
     const double R = bb.s;
     Box root{{DI(bb.v[0] - R, bb.v[0] + R), DI(bb.v[1] - R, bb.v[1] + R), DI(bb.v[2] - R, bb.v[2] + R)}, INFINITY, 0,
              {}, {}, std::vector<int>(np, 0)};
     for (std::size_t i = 0; i < n; ++i) root.sites.push_back(static_cast<int>(i));
     for (std::size_t j = 0; j < np; ++j) root.surfaces.push_back(static_cast<int>(j));
-    queue.push(std::move(root));
+    push(std::move(root));
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<int> still_sites, still_surfaces;
+  std::vector<int> still_sites, still_surfaces, at_centre;
   while (!queue.empty()) {
-    Box box = queue.top();
-    queue.pop();
+    std::pop_heap(queue.begin(), queue.end());
+    Box box = std::move(queue.back());
+    queue.pop_back();
     if (box.ub < std::max(e.incumbent(), point_bound)) continue;  // cannot beat what is known
     ++e.stats.boxes;
     // Surfaces that still cross the box; the others get their certain sign.
@@ -136,7 +143,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     {
       const V3<DI> c{DI(0.5 * (box.x[0].lo() + box.x[0].hi())), DI(0.5 * (box.x[1].lo() + box.x[1].hi())),
                      DI(0.5 * (box.x[2].lo() + box.x[2].hi()))};
-      std::vector<int> at_centre = box.signs;
+      at_centre.assign(box.signs.begin(), box.signs.end());
       bool certain = true;
       for (int j : still_surfaces) {
         at_centre[static_cast<std::size_t>(j)] = primitive_sign(static_cast<std::size_t>(j), c);
@@ -158,7 +165,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     bool torus_crossing = false;
     if (has_torus)
       for (int j : still_surfaces) torus_crossing |= in.torus[static_cast<std::size_t>(j)];
-    const bool small_sets = still_sites.size() <= 4 && still_surfaces.size() <= 3;
+    const bool small_sets = still_sites.size() <= 3 && still_surfaces.size() <= 3;
     const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes >= options.torus_box_budget;
     if (torus_crossing && !torus_leaf_reached) {
       // fall through to the split
@@ -193,8 +200,8 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     Box upper = box;
     box.x[axis] = DI(box.x[axis].lo(), mid);
     upper.x[axis] = DI(mid, upper.x[axis].hi());
-    queue.push(std::move(box));
-    queue.push(std::move(upper));
+    push(std::move(box));
+    push(std::move(upper));
   }
   SolverResult r = e.finish();
   if (unresolved_ub > -INFINITY) {
