@@ -150,15 +150,16 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       const bool forbid = attempt < 4 && sigma > 0;
       if (objective_ == PlacementObjective::Angle && attempt > 0) break;  // angle: no forbidden regions to relax
       auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid);
-      if (!pp) {
-        // No snow globe (and no torus ball): the circumcentre.
-        return circumcentre_of(t);
-      }
       if (attempt == 0) {
-        if (pp->torus) ++st.torus_fallbacks;
-        else ++st.snow_globes_built;
-        st.forbidden_dropped += pp->forbidden_dropped;
+        const bool globe = snow_globe(t.p.data(), smallest_facet(t.p.data()), ctx.params.rho_bar).has_value();
+        if (globe) ++st.snow_globes_built;
+        else ++st.snow_globes_absent;
+        if (pp && pp->torus) ++st.torus_fallbacks;
+        if (!pp && globe) ++st.picking_empty;
+        if (pp) st.forbidden_dropped += pp->forbidden_dropped;
       }
+      // No picking region, or no snow globe without the torus fallback: the circumcentre.
+      if (!pp) return circumcentre_of(t);
       solver::SolverOptions options;
       options.torus_box_budget = kTorusBoxBudget;
       options.torus_leaf = kTorusLeaf;

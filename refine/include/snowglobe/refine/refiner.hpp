@@ -118,6 +118,7 @@ struct RefineStats {
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
+  std::uint64_t picking_empty = 0;  // no picking region (R <= gamma l, or a flat tet): circumcentre
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
   std::uint64_t liteng_tries = 0;
   // Optimizer statistics summed over the strategy's solves.
