@@ -36,12 +36,13 @@ constexpr const char* kUsage =
     "      pruned or brute-force enumeration). Prints the optimum, an\n"
     "      enclosure of its value, the active set and the statistics; exit status 4\n"
     "      when the region is empty or unbounded.\n"
-    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--gamma G] [--max-volume V]\n"
+    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--gamma G | --delta D] [--max-volume V]\n"
     "       [--max-steiner N] [--no-torus] [--seed N] [--log FILE] [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
     "      offcenter, liteng, snowglobe (default), snowglobe-angle. R: radius-edge bound\n"
     "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
-    "      snow-globe strategies (default 0.02; a regular tet has 0.118). Prints the\n"
+    "      snow-globe strategies (default 0.02; a regular tet has 0.118). Picking region:\n"
+    "      radius R - G l (default G = 1) or D R. Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
     "      CSV line per insertion; --check runs the exact validity checker. Exit status 5\n"
     "      when the insertion budget ran out.\n";
@@ -191,6 +192,7 @@ int run_mesh(const std::vector<std::string>& args) {
     } else if (a == "--rho") params.rho_bar = parse_number(a, value());
     else if (a == "--sigma") params.sigma_bar = parse_number(a, value());
     else if (a == "--gamma") params.gamma = parse_number(a, value());
+    else if (a == "--delta") params.use_delta = true, params.delta = parse_number(a, value());
     else if (a == "--max-volume") params.max_volume = parse_number(a, value());
     else if (a == "--max-steiner") {
       const double n = parse_number(a, value());
@@ -257,6 +259,16 @@ int run_mesh(const std::vector<std::string>& args) {
   for (std::size_t b = 0; b < q.dihedral_deg.counts.size(); ++b)
     if (q.dihedral_deg.counts[b]) std::printf(" [%zu,%zu):%llu", 5 * b, 5 * b + 5, static_cast<unsigned long long>(q.dihedral_deg.counts[b]));
   std::printf("\n");
+  auto histogram = [](const char* name, const rf::Histogram& h, int digits) {
+    std::printf("%-11s", name);
+    for (std::size_t b = 0; b < h.counts.size(); ++b)
+      if (h.counts[b])
+        std::printf(" [%.*f,%.*f):%llu", digits, h.lo + h.width * static_cast<double>(b), digits,
+                    h.lo + h.width * static_cast<double>(b + 1), static_cast<unsigned long long>(h.counts[b]));
+    std::printf("\n");
+  };
+  histogram("rho", q.rho, 1);
+  histogram("sigma/reg", q.sigma_normalized, 2);
   if (check) {
     const core::ValidityReport report = core::check_validity(dt);
     std::printf("check       %s\n", report.summary().c_str());

@@ -557,7 +557,7 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
   fq.vertices = mesh.num_vertices();
   fq.dihedral_deg = make_hist(0, 5, 36);
   fq.rho = make_hist(0.6, 0.1, 25);
-  fq.sigma_normalized = make_hist(0, 0.05, 24);
+  fq.sigma_normalized = make_hist(0, 0.1, 30);
   fq.min_dihedral_deg = 180, fq.min_sigma = kInf, fq.min_sigma_normalized = kInf;
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   mesh.for_each_finite_tet([&](TetId t) {

@@ -106,7 +106,7 @@ struct FinalQuality {
   std::size_t poor_rho = 0, slivers = 0;  // tets still violating rho_bar / sigma_bar
   Histogram dihedral_deg;  // 5-degree bins over [0, 180)
   Histogram rho;           // 0.1-wide bins over [0.6, 3), last bin open
-  Histogram sigma_normalized;  // 0.05-wide bins over [0, 1.2)
+  Histogram sigma_normalized;  // 0.1-wide bins over [0, 3), last bin open (sigma uses the shortest edge: it can exceed the regular tet's)
 };
 
 struct RefineStats {
