@@ -1,7 +1,7 @@
 #pragma once
-// Exact tests and snapping for the domain boundary (refiner.cpp). The boundary is read
-// off the mesh with exact predicates, so the points placed on it must lie on it exactly
-// and the encroachment tests must not waver between calls.
+// Exact tests and snapping for the domain boundary (refiner.cpp): encroachment must not
+// waver between calls, and a boundary point placed exactly on its facet or segment
+// leaves no flat boundary tets (domain.hpp), so it is snapped there when a double is.
 
 #include <array>
 

@@ -119,7 +119,7 @@ class LiTengStrategy final : public SteinerStrategy {
       if (w >= ctx.params.sigma_bar) return {x, Branch::PickingRandom};
       if (w > best_value) best_value = w, best.point = x;
     }
-    return best;
+    return best_value >= 0 ? best : circumcentre_of(t);  // no try inside the domain: the circumcentre
   }
 
  private:
@@ -133,7 +133,7 @@ class LiTengStrategy final : public SteinerStrategy {
 class SnowGlobeStrategy final : public SteinerStrategy {
   // A torus placement needs a good point, not a tight enclosure: large leaves (1% of
   // the picking radius) and a small box budget.
-  static constexpr std::uint64_t kTorusBoxBudget = 4000;
+  static constexpr std::uint64_t kTorusBoxBudget = 600;
   static constexpr double kTorusLeaf = 1e-2;
 
  public:
