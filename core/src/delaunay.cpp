@@ -194,6 +194,9 @@ bool Delaunay::in_conflict(TetId t, const double* p, VertexId pid) const {
     // whose circumsphere meets the plane in the facet's circumcircle.
     v = vertices(tet_of(neighbors(t)[3]));
   }
+  // The inline filter first: the perturbation (out of line) is needed only on a tie.
+  const Sign s = sp::insphere(point(v[0]), point(v[1]), point(v[2]), point(v[3]), p);
+  if (s != Sign::Zero) return s == Sign::Positive;
   return sp::insphere_sos(point(v[0]), point(v[1]), point(v[2]), point(v[3]), p, v[0], v[1],
                           v[2], v[3], pid) == Sign::Positive;
 }
