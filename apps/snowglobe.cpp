@@ -129,10 +129,13 @@ int run_solve(const std::vector<std::string>& args) {
               problem.sites().size(), problem.weighted_planes().size(), problem.primitives().size());
   const auto& st = r.stats;
   auto report_stats = [&] {
-    std::printf("stats       %llu combinations (%llu decided in double, %llu escalated to exact), %llu degenerate, "
+    std::printf("stats       %llu combinations (%llu decided in double, %llu escalated: %llu signs decided in MPFR up to %u bits, "
+                "%llu exact), %llu degenerate, "
                 "%llu candidates, %llu feasible, %llu exact comparisons, %llu surfaces and %llu sites culled, %llu boxes, %llu torus active sets bounded by %llu unresolved boxes, %.6f s\n",
                 static_cast<unsigned long long>(st.combinations), static_cast<unsigned long long>(st.decided_in_double),
-                static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.degenerate),
+                static_cast<unsigned long long>(st.escalated), static_cast<unsigned long long>(st.decided_in_mpfr),
+                st.max_precision_bits, static_cast<unsigned long long>(st.exact_signs),
+                static_cast<unsigned long long>(st.degenerate),
                 static_cast<unsigned long long>(st.candidates), static_cast<unsigned long long>(st.feasible),
                 static_cast<unsigned long long>(st.exact_comparisons), static_cast<unsigned long long>(st.pruned_surfaces),
                 static_cast<unsigned long long>(st.pruned_sites), static_cast<unsigned long long>(st.boxes),

@@ -494,7 +494,7 @@ class Enumerator {
     return r;
   }
 
-  SolverStats stats;
+  mutable SolverStats stats;  // const queries count their precision use too
 
   // A certain lower bound on the optimal score so far (t² for sites, t for planes), or
   // -infinity before any feasible candidate.
@@ -636,6 +636,76 @@ class Enumerator {
     return as_int(torus_side(s(E), s(G)));
   }
 
+  // The precision-doubling stage between the double intervals and exact arithmetic: the
+  // sign of g_j at the exact point X + Y sqrt(D) in MPFR intervals of 128, then 512
+  // bits; 0 when neither decides. Also records the largest precision a decision needed.
+  static constexpr mpfr_prec_t kPrecisions[2] = {128, 512};
+  struct MpfrPoint {
+    std::array<MpfrInterval, 3> x;
+  };
+  MpfrPoint mpfr_point(const Exact& e, mpfr_prec_t prec) const {
+    const MpfrInterval sd = sqrt(MpfrInterval(e.D, prec));
+    MpfrPoint out{{MpfrInterval(prec), MpfrInterval(prec), MpfrInterval(prec)}};
+    for (std::size_t k = 0; k < 3; ++k) out.x[k] = MpfrInterval(e.X[k], prec) + MpfrInterval(e.Y[k], prec) * sd;
+    return out;
+  }
+  void note_precision(mpfr_prec_t prec) const {
+    ++stats.decided_in_mpfr;
+    stats.max_precision_bits = std::max<std::uint32_t>(stats.max_precision_bits, static_cast<std::uint32_t>(prec));
+  }
+  int decided(const MpfrInterval& v, mpfr_prec_t prec) const {
+    const int sg = v.certain_sign();
+    if (sg != 0) note_precision(prec);
+    return sg;
+  }
+  int primitive_sign_mpfr(const Exact& e, std::size_t j) const {
+    const Inputs<Rational>& q = qin();
+    for (mpfr_prec_t prec : kPrecisions) {
+      const MpfrPoint xm = mpfr_point(e, prec);
+      auto mi = [&](const Rational& r) { return MpfrInterval(r, prec); };
+      if (q.torus[j]) {
+        MpfrInterval dd = mi(0), dw = mi(0);
+        for (std::size_t k = 0; k < 3; ++k) {
+          const MpfrInterval d = xm.x[k] - mi(q.TM[j][k]);
+          dd = dd + d * d;
+          dw = dw + d * mi(q.TW[j][k]);
+        }
+        const MpfrInterval E = dd - mi(q.TWW[j] / 4);
+        const MpfrInterval G = mi(q.TWW[j]) * E * E - mi(4 * q.TS2[j]) * (mi(q.TWW[j]) * dd - dw * dw);
+        auto as_sgn = [](int v) { return v < 0 ? Sgn::Neg : (v > 0 ? Sgn::Pos : Sgn::Unknown); };
+        const Sgn side = torus_side(as_sgn(E.certain_sign()), as_sgn(G.certain_sign()));
+        if (side != Sgn::Unknown) {
+          note_precision(prec);
+          return as_int(side);
+        }
+        continue;
+      }
+      MpfrInterval g = mi(q.ball[j] ? Rational(q.Cterm[j] - dot(q.C[j], q.C[j])) : Rational(-q.Cterm[j]));
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (q.ball[j]) {
+          const MpfrInterval d = xm.x[k] - mi(q.C[j][k]);
+          g = g + d * d;
+        } else {
+          g = g + mi(q.C[j][k]) * xm.x[k];
+        }
+      }
+      if (const int sg = decided(g, prec); sg != 0) return sg;
+    }
+    return 0;
+  }
+  // The sign of |x - p_i|² - |x - p_k0|² at the exact point, in MPFR; 0 when undecided.
+  int site_difference_mpfr(const Exact& e, std::size_t i, std::size_t k0) const {
+    const Inputs<Rational>& q = qin();
+    for (mpfr_prec_t prec : kPrecisions) {
+      const MpfrPoint xm = mpfr_point(e, prec);
+      // 2 (p0 - p_i).x + |p_i|² - |p0|², linear in x.
+      MpfrInterval g(q.P2[i] - q.P2[k0], prec);
+      for (std::size_t k = 0; k < 3; ++k) g = g + MpfrInterval(2 * (q.P[k0][k] - q.P[i][k]), prec) * xm.x[k];
+      if (const int sg = decided(g, prec); sg != 0) return sg;
+    }
+    return 0;
+  }
+
   // Double-interval enclosures of an exact point X + Y sqrt(D) and of a value u + v sqrt(D)
   // (through MPFR at 128 bits, then outward to doubles).
   static DI enclose(const std::pair<Rational, Rational>& uv, const Rational& D) {
@@ -661,6 +731,11 @@ class Enumerator {
         const Sgn sg = sgn(dot(sub(xi, din_.P[i]), sub(xi, din_.P[i])) - score_i);
         if (sg == Sgn::Pos) continue;
         if (sg == Sgn::Neg) return false;
+        if (const int m = site_difference_mpfr(x, i, k0); m != 0) {
+          if (m < 0) return false;
+          continue;
+        }
+        ++stats.exact_signs;
         const V3<Rational> beta = {2 * (p0[0] - qin().P[i][0]), 2 * (p0[1] - qin().P[i][1]), 2 * (p0[2] - qin().P[i][2])};
         const auto [u, v] = quadratic_at(x, 0, beta, qin().P2[i] - qin().P2[k0]);
         if (sign_with_root(u, v, x.D) < 0) return false;
@@ -773,6 +848,11 @@ class Enumerator {
             primitive_signs[j] = as_int(sg);
             continue;
           }
+          if (const int m = primitive_sign_mpfr(x, j); m != 0) {
+            primitive_signs[j] = m;
+            continue;
+          }
+          ++stats.exact_signs;
         }
         if (qin().torus[j]) {
           primitive_signs[j] = torus_sign_exact(x, j);

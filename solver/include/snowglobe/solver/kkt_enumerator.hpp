@@ -30,7 +30,10 @@ struct SolverStats {
   std::uint64_t candidates = 0;    // points found
   std::uint64_t feasible = 0;      // feasible and with a minimal active distance
   std::uint64_t decided_in_double = 0;  // combinations whose every decision the double intervals made
-  std::uint64_t escalated = 0;          // combinations that needed exact arithmetic
+  std::uint64_t escalated = 0;          // combinations the double intervals could not decide
+  std::uint64_t decided_in_mpfr = 0;    // ... signs of theirs then decided by MPFR intervals (128, 512 bits)
+  std::uint64_t exact_signs = 0;        // ... and signs that needed exact rational arithmetic
+  std::uint32_t max_precision_bits = 53;  // the largest interval precision a sign needed (exact_signs: beyond)
   std::uint64_t exact_comparisons = 0;  // objective comparisons decided in Q(sqrt D1, sqrt D2)
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
   std::uint64_t pruned_sites = 0;       // site sets dropped: their Voronoi features miss the bounding ball
