@@ -8,6 +8,7 @@
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
 
+#include "support/objective.hpp"
 #include "support/random.hpp"
 
 namespace ss = snowglobe::solver;
@@ -16,11 +17,7 @@ using Status = ss::SolverResult::Status;
 
 namespace {
 
-double min_distance(const ss::Problem& p, const ss::Vec3& x) {
-  double best = INFINITY;
-  for (const auto& s : p.sites()) best = std::min(best, std::hypot(x[0] - s[0], x[1] - s[1], x[2] - s[2]));
-  return best;
-}
+using st::min_distance;
 
 // Feasibility at a sample point in double precision (a sample a rounding error outside
 // the region only moves the value by that much, far below the test tolerance).

@@ -9,6 +9,7 @@
 #include <snowglobe/solver/kkt_enumerator.hpp>
 #include <snowglobe/solver/problem_io.hpp>
 
+#include "support/objective.hpp"
 #include "support/random.hpp"
 
 namespace ss = snowglobe::solver;
@@ -17,11 +18,7 @@ using Status = ss::SolverResult::Status;
 
 namespace {
 
-double min_distance(const ss::Problem& p, const ss::Vec3& x) {
-  double best = INFINITY;
-  for (const auto& s : p.sites()) best = std::min(best, std::hypot(x[0] - s[0], x[1] - s[1], x[2] - s[2]));
-  return best;
-}
+using st::min_distance;
 
 // The angle under which ab is seen from x.
 double angle(const ss::Vec3& a, const ss::Vec3& b, const ss::Vec3& x) {
