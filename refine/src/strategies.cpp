@@ -168,6 +168,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       st.solver_combinations += r.stats.combinations;
       st.solver_candidates += r.stats.candidates;
       st.solver_escalated += r.stats.escalated;
+      st.solver_mpfr_signs += r.stats.decided_in_mpfr;
+      st.solver_exact_signs += r.stats.exact_signs;
       st.solver_seconds += r.stats.seconds;
       st.solver_sites += pp->problem.sites().size();
       st.solver_forbidden += forbid ? pp->facets : 0;

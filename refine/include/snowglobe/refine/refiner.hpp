@@ -123,6 +123,7 @@ struct RefineStats {
   std::uint64_t liteng_tries = 0;
   // Optimizer statistics summed over the strategy's solves.
   std::uint64_t solves = 0, solver_combinations = 0, solver_candidates = 0, solver_escalated = 0;
+  std::uint64_t solver_mpfr_signs = 0, solver_exact_signs = 0;  // signs past the double intervals
   std::uint64_t solver_sites = 0, solver_forbidden = 0;
   double solver_seconds = 0;
   double seconds = 0;
