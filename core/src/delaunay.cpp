@@ -291,8 +291,11 @@ Delaunay::EdgeTable Delaunay::begin_edge_pairing(std::size_t tets) {
   std::size_t cap = 16;
   int shift = 60;
   while (cap < 6 * tets) cap *= 2, --shift;
-  if (edge_table_.size() < cap) edge_table_.assign(cap, EdgeSlot{kEmptyKey, kNone});
-  used_slots_.clear();
+  if (edge_table_.size() < cap) edge_table_.assign(cap, EdgeSlot{kEmptyKey, kNone, 0});
+  if (++edge_stamp_ == 0) {  // wrapped: forget every old stamp
+    for (EdgeSlot& slot : edge_table_) slot.stamp = 0;
+    edge_stamp_ = 1;
+  }
   return {cap - 1, shift};
 }
 
@@ -301,9 +304,8 @@ void Delaunay::pair_edge(const EdgeTable& table, VertexId u, VertexId w, HalfFac
   for (std::size_t s = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> table.shift);;
        s = (s + 1) & table.mask) {
     EdgeSlot& slot = edge_table_[s];
-    if (slot.key == kEmptyKey) {
-      slot = {key, h};
-      used_slots_.push_back(s);
+    if (slot.stamp != edge_stamp_) {
+      slot = {key, h, edge_stamp_};
       return;
     }
     if (slot.key == key) {
@@ -314,7 +316,7 @@ void Delaunay::pair_edge(const EdgeTable& table, VertexId u, VertexId w, HalfFac
 }
 
 void Delaunay::end_edge_pairing() {
-  for (std::size_t s : used_slots_) edge_table_[s].key = kEmptyKey;
+  // Nothing to clear: the next pairing takes a new stamp.
 }
 
 void Delaunay::pair_apex_facets(std::span<const TetId> tets, VertexId apex) {

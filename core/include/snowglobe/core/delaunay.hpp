@@ -199,12 +199,15 @@ class Delaunay : public TetMesh {
   mutable std::vector<TetId> cavity_, outside_, stack_;
   mutable std::vector<BoundaryFacet> boundary_;
   std::vector<TetId> new_tets_;
+  // A slot is in use when its stamp is the current pairing's: no clearing between
+  // insertions.
   struct EdgeSlot {
     std::uint64_t key;
     HalfFacet h;
+    std::uint32_t stamp;
   };
   std::vector<EdgeSlot> edge_table_;
-  std::vector<std::size_t> used_slots_;
+  std::uint32_t edge_stamp_ = 0;
 };
 
 }  // namespace snowglobe::core
