@@ -75,7 +75,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   struct CentrePoint {
     bool found = false;
     Vec3 x{};
-    double lo = -INFINITY, hi = -INFINITY;  // score enclosure at x
+    double lo = -INFINITY;  // a lower bound on the score at x
   } best_centre;
   std::vector<DI> range(n);  // scratch: objective ranges over the current box
 
@@ -150,15 +150,10 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         certain &= at_centre[static_cast<std::size_t>(j)] != 0;
       }
       if (certain && problem.classify(at_centre) == Problem::Membership::Inside) {
-        double value = INFINITY, value_hi = INFINITY;
-        for (int i : still_sites) {
-          const DI r = objective_range(static_cast<std::size_t>(i), c);
-          value = std::min(value, r.lo());
-          value_hi = std::min(value_hi, r.hi());
-        }
+        double value = INFINITY;
+        for (int i : still_sites) value = std::min(value, objective_range(static_cast<std::size_t>(i), c).lo());
         point_bound = std::max(point_bound, value);
-        if (has_torus && value > best_centre.lo)
-          best_centre = {true, {c[0].lo(), c[1].lo(), c[2].lo()}, value, value_hi};
+        if (has_torus && value > best_centre.lo) best_centre = {true, {c[0].lo(), c[1].lo(), c[2].lo()}, value};
       }
     }
     const double size = std::max({box.x[0].hi() - box.x[0].lo(), box.x[1].hi() - box.x[1].lo(), box.x[2].hi() - box.x[2].lo()});
