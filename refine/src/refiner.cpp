@@ -263,13 +263,22 @@ class Engine {
     insert(pl.point, pl.branch, e.key, v[0], Feature{});
   }
 
+  // x's conflict region into cavity_; the encroachment check and the insertion of the
+  // same point share it (the mesh does not change in between).
+  void conflict_region(const double* x, VertexId hint) {
+    if (cavity_valid_ && cavity_point_ == P3{x[0], x[1], x[2]}) return;
+    cavity_.clear();
+    m_.conflict_region(x, cavity_, hint);
+    cavity_point_ = {x[0], x[1], x[2]};
+    cavity_valid_ = true;
+  }
+
   // --- Boundary --------------------------------------------------------------------------
   // The subfacets (faces between a domain tet and a ghost or flat tet) and subsegments
   // that x lies strictly inside the diametral balls of, among the faces and edges of x's
   // cavity.
   void encroached(const double* x, VertexId hint, std::vector<Key3>& segs, std::vector<Key3>& tris) {
-    cavity_.clear();
-    m_.conflict_region(x, cavity_, hint);
+    conflict_region(x, hint);
     std::set<Key3> seen;
     for (TetId c : cavity_) {
       const VertexId* v = m_.vertices(c);
@@ -461,8 +470,7 @@ class Engine {
     }
     // Subsegments among the cavity's edges: an insertion off the exact boundary can take
     // one out of the mesh, and a missing subsegment must be split.
-    cavity_.clear();
-    m_.conflict_region(x.data(), cavity_, hint);
+    conflict_region(x.data(), hint);
     at_risk_.clear();
     for (TetId c : cavity_) {
       if (m_.is_ghost(c)) continue;
@@ -471,6 +479,7 @@ class Engine {
         if (domain_.subsegment(v[e[0]], v[e[1]]) >= 0) at_risk_.push_back(seg_key(v[e[0]], v[e[1]]));
     }
     const core::InsertResult r = m_.insert(x.data(), hint);
+    cavity_valid_ = false;
     if (!r.inserted) {
       ++stats_.unfixable;
       return kNone;
@@ -538,6 +547,8 @@ class Engine {
   std::set<Key3> refused_;
   std::vector<std::uint32_t> gen_;
   std::vector<TetId> cavity_, scratch_;
+  P3 cavity_point_{};
+  bool cavity_valid_ = false;
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
 };
