@@ -3,7 +3,7 @@
 
 #include <algorithm>
 #include <set>
-#include <unordered_set>
+#include <cstdint>
 
 namespace snowglobe::solver {
 
@@ -11,23 +11,83 @@ using namespace detail;
 
 namespace {
 
+// A box of the search: its extent, an upper bound on the score over it, and what can
+// still matter inside, as ranges of the shared pools (a child inherits its parent's:
+// a site that cannot be nearest in the parent cannot in the child, and a primitive whose
+// sign is certain on the parent keeps it on the child). Both children share the
+// parent's lists, so a split costs no allocation.
 struct Box {
-  V3<DI> x;   // the box as an interval vector
-  double ub;  // upper bound on the score over it
+  double lo[3], hi[3];
+  double ub;
   int depth;
-  // What can matter inside: a child inherits these from its parent, since a site that
-  // cannot be nearest in the parent cannot in the child, and a primitive whose sign is
-  // certain on the parent keeps it on the child (signs hold those).
-  std::vector<int> sites, surfaces;
-  std::vector<int> signs;
+  std::uint32_t sites, n_sites;        // into the site pool
+  std::uint32_t surfaces, n_surfaces;  // into the surface pool
+  std::uint32_t signs;                 // into the sign pool: one sign per primitive
   bool operator<(const Box& o) const { return ub < o.ub; }
 };
 
-// Range of (x - c)² over an interval x.
-DI square_range(const DI& x, const DI& c) {
-  const DI d = x - c;
-  return sqr(d);
+// Box bounds are computed in plain doubles and widened afterwards: every quantity below
+// is a sum of at most four nonnegative rounded terms (relative error <= 5u), or a
+// linear form whose rounding error is bounded by its magnitudes, so a relative margin of
+// 1e-15 (> 8u) and an absolute one for underflow make the bounds sound without the
+// per-operation outward rounding of DoubleInterval.
+constexpr double kRel = 1e-15, kAbs = 1e-300;
+inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
+inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
+
+// Range of |x - p|² over the box, unwidened: the sign of each difference is exact.
+inline void distance2_range(const double* lo, const double* hi, const double* p, double& mn, double& mx) {
+  mn = 0.0;
+  mx = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double a = lo[k] - p[k], b = hi[k] - p[k];
+    const double a2 = a * a, b2 = b * b;
+    mx += a2 > b2 ? a2 : b2;
+    if (a > 0) mn += a2;
+    else if (b < 0) mn += b2;
+  }
 }
+
+// Open-addressing set of packed active sets (std::unordered_set allocates per insert,
+// and a solve inserts every combination it enumerates).
+class PackedSet {
+ public:
+  bool insert(std::uint64_t a, std::uint64_t b) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    if (insert_slot(a, b)) {
+      ++size_;
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  struct Slot {
+    std::uint64_t a = 0, b = 0;  // a == 0: empty (packed sets have a nonzero first word)
+  };
+  bool insert_slot(std::uint64_t a, std::uint64_t b) {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = hash(a, b) & mask;; i = (i + 1) & mask) {
+      if (slots_[i].a == 0) {
+        slots_[i] = {a, b};
+        return true;
+      }
+      if (slots_[i].a == a && slots_[i].b == b) return false;
+    }
+  }
+  static std::size_t hash(std::uint64_t a, std::uint64_t b) {
+    const std::uint64_t h = (a * 0x9E3779B97F4A7C15ull) ^ (b + 0x632BE59BD9B4E019ull + (a << 6));
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(old.empty() ? 256 : 2 * old.size(), Slot{});
+    for (const Slot& s : old)
+      if (s.a != 0) insert_slot(s.a, s.b);
+  }
+  std::vector<Slot> slots_;
+  std::size_t size_ = 0;
+};
 
 }  // namespace
 
@@ -40,31 +100,58 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   const Primitive& bb = problem.primitives()[static_cast<std::size_t>(bound)];
   Enumerator e(problem, options, bound);
 
-  // Score bounds over a box: sites t² = |x - p|², planes t = |w n.x - w d|.
-  auto objective_range = [&](std::size_t i, const V3<DI>& x) {
-    if (in.planes) {
+  // Score bounds over a box: sites t² = |x - p|² in plain doubles; weighted planes
+  // t = |w n.x - w d| through the DoubleInterval inputs (w n and w d are rounded
+  // products, and plane objectives are rare and small).
+  const bool planes = in.planes;
+  auto objective_range = [&](std::size_t i, const double* lo, const double* hi, double& mn, double& mx) {
+    if (planes) {
+      const V3<DI> x{DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])};
       const DI a = dot(in.N[i], x) - in.Nd[i];
-      const double hi = std::max(std::fabs(a.lo()), std::fabs(a.hi()));
-      const double lo = (a.lo() <= 0 && a.hi() >= 0) ? 0.0 : std::min(std::fabs(a.lo()), std::fabs(a.hi()));
-      return DI(lo, hi);
+      mx = std::max(std::fabs(a.lo()), std::fabs(a.hi()));
+      mn = (a.lo() <= 0 && a.hi() >= 0) ? 0.0 : std::min(std::fabs(a.lo()), std::fabs(a.hi()));
+      return;
     }
-    return square_range(x[0], in.P[i][0]) + square_range(x[1], in.P[i][1]) + square_range(x[2], in.P[i][2]);
+    distance2_range(lo, hi, problem.sites()[i].data(), mn, mx);
+    mn = std::max(0.0, widen_down(mn));
+    mx = widen_up(mx);
   };
-  std::vector<DI> radius2(np);  // balls: r² = |c|² - Cterm
+  std::vector<double> radius2_lo(np), radius2_hi(np);  // balls: r² = |c|² - Cterm, enclosed
   for (std::size_t j = 0; j < np; ++j)
-    if (in.ball[j]) radius2[j] = dot(in.C[j], in.C[j]) - in.Cterm[j];
-  auto primitive_sign = [&](std::size_t j, const V3<DI>& x) {
+    if (in.ball[j]) {
+      const DI r2 = dot(in.C[j], in.C[j]) - in.Cterm[j];
+      radius2_lo[j] = r2.lo();
+      radius2_hi[j] = r2.hi();
+    }
+  auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) {
+    const Primitive& q = problem.primitives()[j];
     if (in.torus[j]) {
+      const V3<DI> x{DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])};
       const V3<DI> d = sub(x, in.TM[j]);
-      const DI dd = square_range(x[0], in.TM[j][0]) + square_range(x[1], in.TM[j][1]) + square_range(x[2], in.TM[j][2]);
+      const DI dd = sqr(d[0]) + sqr(d[1]) + sqr(d[2]);
       const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));
       const Sgn sg = torus_side(sgn(E), sgn(G));
       return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
     }
-    const DI g = in.ball[j] ? square_range(x[0], in.C[j][0]) + square_range(x[1], in.C[j][1]) +
-                                  square_range(x[2], in.C[j][2]) - radius2[j]
-                            : dot(in.C[j], x) - in.Cterm[j];
-    return g.lo() > 0 ? 1 : (g.hi() < 0 ? -1 : 0);
+    if (in.ball[j]) {
+      double mn, mx;
+      distance2_range(lo, hi, q.v.data(), mn, mx);
+      if (widen_down(mn) > radius2_hi[j]) return 1;
+      if (widen_up(mx) < radius2_lo[j]) return -1;
+      return 0;
+    }
+    // n.x - d: the extreme corners per axis; error <= 4u (sum |n_k x_k| + |d|).
+    double mn = -q.s, mx = -q.s, mag = std::fabs(q.s);
+    for (int k = 0; k < 3; ++k) {
+      const double a = q.v[static_cast<std::size_t>(k)] * lo[k], b = q.v[static_cast<std::size_t>(k)] * hi[k];
+      mn += std::min(a, b);
+      mx += std::max(a, b);
+      mag += std::max(std::fabs(a), std::fabs(b));
+    }
+    const double err = mag * kRel + kAbs;
+    if (mn - err > 0) return 1;
+    if (mx + err < 0) return -1;
+    return 0;
   };
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
   // down to torus_leaf, and the ones left bound the optimum from above.
@@ -77,18 +164,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     Vec3 x{};
     double lo = -INFINITY;  // a lower bound on the score at x
   } best_centre;
-  std::vector<DI> range(n);  // scratch: objective ranges over the current box
 
   // A lower bound on the optimum from feasible box centres (prunes, never answers).
   double point_bound = -INFINITY;
   // Active sets already enumerated, packed: 4 + 4 indices of 16 bits (the problem sizes
   // the solver sees are far below 65535; larger ones fall back to the tree set).
-  struct PackedHash {
-    std::size_t operator()(const std::pair<std::uint64_t, std::uint64_t>& k) const noexcept {
-      return std::hash<std::uint64_t>()(k.first * 0x9E3779B97F4A7C15ull ^ k.second);
-    }
-  };
-  std::unordered_set<std::pair<std::uint64_t, std::uint64_t>, PackedHash> tried_packed;
+  PackedSet tried_packed;
   std::set<std::pair<std::vector<int>, std::vector<int>>> tried_wide;
   const bool packable = n < 0xFFFF && np < 0xFFFF;
   auto first_time = [&](const std::vector<int>& k, const std::vector<int>& m) {
@@ -96,67 +177,93 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     std::uint64_t a = 0, b = 0;
     for (int i : k) a = (a << 16) | static_cast<std::uint64_t>(i + 1);
     for (int j : m) b = (b << 16) | static_cast<std::uint64_t>(j + 1);
-    return tried_packed.insert({a, b}).second;
+    return tried_packed.insert(a, b);
   };
   std::vector<int> K, M;
-  // A binary heap on a vector (std::priority_queue's top() can only be copied out, and a
-  // box carries three vectors).
-  std::vector<Box> queue;
-  auto push = [&](Box&& b) {
-    queue.push_back(std::move(b));
+  std::vector<int> site_pool, surface_pool, sign_pool;
+  site_pool.reserve(64 * n);
+  surface_pool.reserve(64 * np);
+  sign_pool.reserve(64 * np);
+  std::vector<Box> queue;  // a binary heap
+  auto push = [&](const Box& b) {
+    queue.push_back(b);
     std::push_heap(queue.begin(), queue.end());
   };
   {
     const double R = bb.s;
-    Box root{{DI(bb.v[0] - R, bb.v[0] + R), DI(bb.v[1] - R, bb.v[1] + R), DI(bb.v[2] - R, bb.v[2] + R)}, INFINITY, 0,
-             {}, {}, std::vector<int>(np, 0)};
-    for (std::size_t i = 0; i < n; ++i) root.sites.push_back(static_cast<int>(i));
-    for (std::size_t j = 0; j < np; ++j) root.surfaces.push_back(static_cast<int>(j));
-    push(std::move(root));
+    Box root{{bb.v[0] - R, bb.v[1] - R, bb.v[2] - R}, {bb.v[0] + R, bb.v[1] + R, bb.v[2] + R}, INFINITY, 0,
+             0, static_cast<std::uint32_t>(n), 0, static_cast<std::uint32_t>(np), 0};
+    for (std::size_t i = 0; i < n; ++i) site_pool.push_back(static_cast<int>(i));
+    for (std::size_t j = 0; j < np; ++j) surface_pool.push_back(static_cast<int>(j));
+    sign_pool.assign(np, 0);
+    push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<int> still_sites, still_surfaces, at_centre;
+  std::vector<int> still_sites, still_surfaces, at_centre(np);
+  std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box
   while (!queue.empty()) {
     std::pop_heap(queue.begin(), queue.end());
-    Box box = std::move(queue.back());
+    Box box = queue.back();
     queue.pop_back();
     if (box.ub < std::max(e.incumbent(), point_bound)) continue;  // cannot beat what is known
     ++e.stats.boxes;
-    // Surfaces that still cross the box; the others get their certain sign.
+    // Surfaces that still cross the box; the others get their certain sign (in a fresh
+    // copy of the signs when any changed: the parent's are shared with the sibling).
     still_surfaces.clear();
-    for (int j : box.surfaces) {
-      const int sg = primitive_sign(static_cast<std::size_t>(j), box.x);
-      box.signs[static_cast<std::size_t>(j)] = sg;
-      if (sg == 0) still_surfaces.push_back(j);
+    bool changed = false;
+    for (std::uint32_t q = 0; q < box.n_surfaces; ++q) {
+      const int j = surface_pool[box.surfaces + q];
+      const int sg = primitive_sign(static_cast<std::size_t>(j), box.lo, box.hi);
+      if (sg == 0) {
+        still_surfaces.push_back(j);
+      } else {
+        if (!changed) {
+          changed = true;
+          const auto from = static_cast<std::ptrdiff_t>(box.signs);
+          box.signs = static_cast<std::uint32_t>(sign_pool.size());
+          sign_pool.insert(sign_pool.end(), sign_pool.begin() + from, sign_pool.begin() + from + static_cast<std::ptrdiff_t>(np));
+        }
+        sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
+      }
     }
-    if (problem.classify(box.signs) == Problem::Membership::Outside) continue;
+    // The parent was not certainly outside; with no new sign, neither is the child.
+    if (changed && problem.classify(&sign_pool[box.signs]) == Problem::Membership::Outside) continue;
     double ub = INFINITY;
-    for (int i : box.sites) {
-      range[static_cast<std::size_t>(i)] = objective_range(static_cast<std::size_t>(i), box.x);
-      ub = std::min(ub, range[static_cast<std::size_t>(i)].hi());
+    for (std::uint32_t q = 0; q < box.n_sites; ++q) {
+      const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
+      objective_range(i, box.lo, box.hi, range_lo[i], range_hi[i]);
+      ub = std::min(ub, range_hi[i]);
     }
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     still_sites.clear();
-    for (int i : box.sites)
-      if (range[static_cast<std::size_t>(i)].lo() <= ub) still_sites.push_back(i);
+    for (std::uint32_t q = 0; q < box.n_sites; ++q) {
+      const int i = site_pool[box.sites + q];
+      if (range_lo[static_cast<std::size_t>(i)] <= ub) still_sites.push_back(i);
+    }
     // The centre, if certainly feasible, bounds the optimum from below.
     {
-      const V3<DI> c{DI(0.5 * (box.x[0].lo() + box.x[0].hi())), DI(0.5 * (box.x[1].lo() + box.x[1].hi())),
-                     DI(0.5 * (box.x[2].lo() + box.x[2].hi()))};
-      at_centre.assign(box.signs.begin(), box.signs.end());
+      const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
       bool certain = true;
-      for (int j : still_surfaces) {
-        at_centre[static_cast<std::size_t>(j)] = primitive_sign(static_cast<std::size_t>(j), c);
-        certain &= at_centre[static_cast<std::size_t>(j)] != 0;
+      if (!still_surfaces.empty()) {
+        std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs), np, at_centre.begin());
+        for (int j : still_surfaces) {
+          at_centre[static_cast<std::size_t>(j)] = primitive_sign(static_cast<std::size_t>(j), c, c);
+          certain &= at_centre[static_cast<std::size_t>(j)] != 0;
+        }
       }
-      if (certain && problem.classify(at_centre) == Problem::Membership::Inside) {
+      const int* centre_signs = still_surfaces.empty() ? &sign_pool[box.signs] : at_centre.data();
+      if (certain && problem.classify(centre_signs) == Problem::Membership::Inside) {
         double value = INFINITY;
-        for (int i : still_sites) value = std::min(value, objective_range(static_cast<std::size_t>(i), c).lo());
+        for (int i : still_sites) {
+          double mn, mx;
+          objective_range(static_cast<std::size_t>(i), c, c, mn, mx);
+          value = std::min(value, mn);
+        }
         point_bound = std::max(point_bound, value);
-        if (has_torus && value > best_centre.lo) best_centre = {true, {c[0].lo(), c[1].lo(), c[2].lo()}, value};
+        if (has_torus && value > best_centre.lo) best_centre = {true, {c[0], c[1], c[2]}, value};
       }
     }
-    const double size = std::max({box.x[0].hi() - box.x[0].lo(), box.x[1].hi() - box.x[1].lo(), box.x[2].hi() - box.x[2].lo()});
+    const double size = std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
     bool torus_crossing = false;
     if (has_torus)
       for (int j : still_surfaces) torus_crossing |= in.torus[static_cast<std::size_t>(j)];
@@ -186,23 +293,30 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // Split along the longest axis; the children inherit what can still matter.
     std::size_t axis = 0;
     for (std::size_t k = 1; k < 3; ++k)
-      if (box.x[k].hi() - box.x[k].lo() > box.x[axis].hi() - box.x[axis].lo()) axis = k;
-    const double mid = 0.5 * (box.x[axis].lo() + box.x[axis].hi());
-    box.sites = still_sites;
-    box.surfaces = still_surfaces;
+      if (box.hi[k] - box.lo[k] > box.hi[axis] - box.lo[axis]) axis = k;
+    const double mid = 0.5 * (box.lo[axis] + box.hi[axis]);
+    if (still_sites.size() != box.n_sites) {
+      box.sites = static_cast<std::uint32_t>(site_pool.size());
+      box.n_sites = static_cast<std::uint32_t>(still_sites.size());
+      site_pool.insert(site_pool.end(), still_sites.begin(), still_sites.end());
+    }
+    if (still_surfaces.size() != box.n_surfaces) {
+      box.surfaces = static_cast<std::uint32_t>(surface_pool.size());
+      box.n_surfaces = static_cast<std::uint32_t>(still_surfaces.size());
+      surface_pool.insert(surface_pool.end(), still_surfaces.begin(), still_surfaces.end());
+    }
     box.ub = ub;
     ++box.depth;
     Box upper = box;
-    box.x[axis] = DI(box.x[axis].lo(), mid);
-    upper.x[axis] = DI(mid, upper.x[axis].hi());
-    push(std::move(box));
-    push(std::move(upper));
+    box.hi[axis] = mid;
+    upper.lo[axis] = mid;
+    push(box);
+    push(upper);
   }
   SolverResult r = e.finish();
   if (unresolved_ub > -INFINITY) {
     // The optimum may sit on a torus surface inside an unresolved box: the enclosure
     // widens to cover those boxes, and the best feasible point known answers.
-    const bool planes = in.planes;
     auto value = [&](double score, bool up) {
       if (planes) return score;
       const double v = std::sqrt(std::max(0.0, score));

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -22,15 +23,15 @@ template <class T>
 using V3 = std::array<T, 3>;
 
 template <class T>
-T dot(const V3<T>& a, const V3<T>& b) {
+SNOWGLOBE_HOT_INLINE T dot(const V3<T>& a, const V3<T>& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 template <class T>
-V3<T> sub(const V3<T>& a, const V3<T>& b) {
+SNOWGLOBE_HOT_INLINE V3<T> sub(const V3<T>& a, const V3<T>& b) {
   return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
 }
 template <class T>
-V3<T> cross(const V3<T>& a, const V3<T>& b) {
+SNOWGLOBE_HOT_INLINE V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
@@ -92,33 +93,66 @@ inline DI lift<DI>(double x) {
   return DI(x);
 }
 
+// The problem's sizes with every entry zero: fill_objective / fill_primitive fill entries
+// one at a time, so the exact inputs can be built only where a solve needs them.
 template <class T>
-Inputs<T> make_inputs(const Problem& pr) {
+Inputs<T> empty_inputs(const Problem& pr) {
   Inputs<T> in;
   in.planes = !pr.weighted_planes().empty();
-  for (const auto& wp : pr.weighted_planes()) {
+  const std::size_t n = in.planes ? pr.weighted_planes().size() : pr.sites().size(), np = pr.primitives().size();
+  if (in.planes) {
+    in.N.resize(n);
+    in.Nd.resize(n);
+  } else {
+    in.P.resize(n);
+    in.P2.resize(n);
+  }
+  in.C.resize(np);
+  in.Cterm.resize(np);
+  in.ball.resize(np);
+  in.torus.resize(np);
+  in.TM.resize(np);
+  in.TW.resize(np);
+  in.TWW.resize(np);
+  in.TS2.resize(np);
+  return in;
+}
+template <class T>
+void fill_objective(Inputs<T>& in, const Problem& pr, std::size_t i) {
+  if (in.planes) {
+    const Problem::WeightedPlane& wp = pr.weighted_planes()[i];
     const T w = lift<T>(wp.w);
-    in.N.push_back({w * lift<T>(wp.n[0]), w * lift<T>(wp.n[1]), w * lift<T>(wp.n[2])});
-    in.Nd.push_back(w * lift<T>(wp.d));
+    in.N[i] = {w * lift<T>(wp.n[0]), w * lift<T>(wp.n[1]), w * lift<T>(wp.n[2])};
+    in.Nd[i] = w * lift<T>(wp.d);
+    return;
   }
-  for (const Vec3& p : pr.sites()) {
-    in.P.push_back({lift<T>(p[0]), lift<T>(p[1]), lift<T>(p[2])});
-    in.P2.push_back(dot(in.P.back(), in.P.back()));
-  }
-  for (const Primitive& q : pr.primitives()) {
-    in.C.push_back({lift<T>(q.v[0]), lift<T>(q.v[1]), lift<T>(q.v[2])});
-    const bool ball = q.kind == Primitive::Kind::Ball, torus = q.kind == Primitive::Kind::Torus;
-    in.ball.push_back(ball);
-    in.torus.push_back(torus);
-    const T s = lift<T>(q.s);
-    in.Cterm.push_back(ball ? dot(in.C.back(), in.C.back()) - s * s : s);
-    const T half = lift<T>(0.5), quarter = lift<T>(0.25);
-    const V3<T> a = in.C.back(), b = {lift<T>(q.w[0]), lift<T>(q.w[1]), lift<T>(q.w[2])};
-    in.TM.push_back({half * (a[0] + b[0]), half * (a[1] + b[1]), half * (a[2] + b[2])});
-    in.TW.push_back(sub(b, a));
-    in.TWW.push_back(dot(in.TW.back(), in.TW.back()));
-    in.TS2.push_back(s * s - quarter * in.TWW.back());
-  }
+  const Vec3& p = pr.sites()[i];
+  in.P[i] = {lift<T>(p[0]), lift<T>(p[1]), lift<T>(p[2])};
+  in.P2[i] = dot(in.P[i], in.P[i]);
+}
+template <class T>
+void fill_primitive(Inputs<T>& in, const Problem& pr, std::size_t j) {
+  const Primitive& q = pr.primitives()[j];
+  in.C[j] = {lift<T>(q.v[0]), lift<T>(q.v[1]), lift<T>(q.v[2])};
+  const bool ball = q.kind == Primitive::Kind::Ball, torus = q.kind == Primitive::Kind::Torus;
+  in.ball[j] = ball;
+  in.torus[j] = torus;
+  const T s = lift<T>(q.s);
+  in.Cterm[j] = ball ? dot(in.C[j], in.C[j]) - s * s : s;
+  if (!torus) return;  // the torus data stays zero for the others
+  const T half = lift<T>(0.5), quarter = lift<T>(0.25);
+  const V3<T> a = in.C[j], b = {lift<T>(q.w[0]), lift<T>(q.w[1]), lift<T>(q.w[2])};
+  in.TM[j] = {half * (a[0] + b[0]), half * (a[1] + b[1]), half * (a[2] + b[2])};
+  in.TW[j] = sub(b, a);
+  in.TWW[j] = dot(in.TW[j], in.TW[j]);
+  in.TS2[j] = s * s - quarter * in.TWW[j];
+}
+template <class T>
+Inputs<T> make_inputs(const Problem& pr) {
+  Inputs<T> in = empty_inputs<T>(pr);
+  const std::size_t n = in.planes ? in.N.size() : in.P.size();
+  for (std::size_t i = 0; i < n; ++i) fill_objective(in, pr, i);
+  for (std::size_t j = 0; j < in.C.size(); ++j) fill_primitive(in, pr, j);
   return in;
 }
 
@@ -476,6 +510,12 @@ class Enumerator {
     r.stats = stats;
     if (!best_.found) return r;
     r.status = SolverResult::Status::Optimal;
+    r.active_sites = best_.K;
+    r.active_primitives = best_.M;
+    r.tie = best_.tie;
+    // An optimum the double intervals decided is answered from them when they are tight
+    // (a few ulps): rebuilding it exactly would cost more than the whole solve.
+    if (!opt_.tight_answer && !best_.exact && finish_from_intervals(r)) return r;
     const Exact& e = best_exact();
     const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
     for (std::size_t k = 0; k < 3; ++k) {
@@ -488,9 +528,6 @@ class Enumerator {
     const MpfrInterval value = din_.planes ? score : sqrt(score);  // sites score t², planes t
     r.value_lo = value.lo_double();
     r.value_hi = value.hi_double();
-    r.active_sites = best_.K;
-    r.active_primitives = best_.M;
-    r.tie = best_.tie;
     return r;
   }
 
@@ -527,6 +564,28 @@ class Enumerator {
     exact_combination(K, M, signs);
   }
 
+  // The answer from the best combination's interval candidate, when every coordinate's
+  // enclosure spans at most kAnswerUlps ulps (typically 50-250: the enclosure of a line's
+  // sphere intersection passes through a square root); false (answer exactly) otherwise.
+  static constexpr double kAnswerUlps = 4096;
+  bool finish_from_intervals(SolverResult& r) const {
+    const Solved<DI> s = solve_linear(din_, best_.K, best_.M, bound_, best_.signs);
+    if (s.kind != Solved<DI>::Point && s.kind != Solved<DI>::Line) return false;
+    const auto cands = interval_candidates(s, din_);
+    if (!cands || cands->size() <= static_cast<std::size_t>(best_.branch)) return false;
+    const V3<DI>& x = (*cands)[static_cast<std::size_t>(best_.branch)];
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double m = std::max(std::fabs(x[k].lo()), std::fabs(x[k].hi()));
+      if (x[k].hi() - x[k].lo() > kAnswerUlps * std::numeric_limits<double>::epsilon() * std::max(m, 1e-300)) return false;
+      r.point[k] = 0.5 * x[k].lo() + 0.5 * x[k].hi();
+    }
+    r.point = feasible_rounding(r.point);
+    const DI value = din_.planes ? best_.score : sqrt(best_.score);  // sites score t², planes t
+    r.value_lo = value.lo();
+    r.value_hi = value.hi();
+    return true;
+  }
+
   bool parallel_planes(int a, int b) const {
     const Primitive& p = pr_.primitives()[static_cast<std::size_t>(a)];
     const Primitive& q = pr_.primitives()[static_cast<std::size_t>(b)];
@@ -544,12 +603,13 @@ class Enumerator {
   }
   std::pair<Rational, Rational> score_exact(const Exact& x, const std::vector<int>& K, unsigned signs) const {
     const auto I = static_cast<std::size_t>(K[0]);
-    if (qin().planes) {
+    const Inputs<Rational>& q = qobj(I);
+    if (q.planes) {
       const Rational s = side(signs, 0, Rational(1));
-      return quadratic_at(x, 0, {s * qin().N[I][0], s * qin().N[I][1], s * qin().N[I][2]}, -s * qin().Nd[I]);
+      return quadratic_at(x, 0, {s * q.N[I][0], s * q.N[I][1], s * q.N[I][2]}, -s * q.Nd[I]);
     }
-    const V3<Rational>& p0 = qin().P[I];
-    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, qin().P2[I]);
+    const V3<Rational>& p0 = q.P[I];
+    return quadratic_at(x, 1, {-2 * p0[0], -2 * p0[1], -2 * p0[2]}, q.P2[I]);
   }
 
   // Whether the active functions are the minimum at x (score = their common value).
@@ -612,7 +672,7 @@ class Enumerator {
 
   // The torus's side at the exact point X + Y sqrt(D): E and G in Q(sqrt D).
   int torus_sign_exact(const Exact& x, std::size_t j) const {
-    const Inputs<Rational>& q = qin();
+    const Inputs<Rational>& q = qprim(j);
     struct QD {  // u + v sqrt(D)
       Rational u, v;
     };
@@ -659,7 +719,7 @@ class Enumerator {
     return sg;
   }
   int primitive_sign_mpfr(const Exact& e, std::size_t j) const {
-    const Inputs<Rational>& q = qin();
+    const Inputs<Rational>& q = qprim(j);
     for (mpfr_prec_t prec : kPrecisions) {
       const MpfrPoint xm = mpfr_point(e, prec);
       auto mi = [&](const Rational& r) { return MpfrInterval(r, prec); };
@@ -695,7 +755,8 @@ class Enumerator {
   }
   // The sign of |x - p_i|² - |x - p_k0|² at the exact point, in MPFR; 0 when undecided.
   int site_difference_mpfr(const Exact& e, std::size_t i, std::size_t k0) const {
-    const Inputs<Rational>& q = qin();
+    qobj(k0);
+    const Inputs<Rational>& q = qobj(i);
     for (mpfr_prec_t prec : kPrecisions) {
       const MpfrPoint xm = mpfr_point(e, prec);
       // 2 (p0 - p_i).x + |p_i|² - |p0|², linear in x.
@@ -725,7 +786,7 @@ class Enumerator {
     const auto& [su, sv] = score;
     if (!din_.planes) {
       const auto k0 = static_cast<std::size_t>(K[0]);
-      const V3<Rational>& p0 = qin().P[k0];
+      const V3<Rational>& p0 = qobj(k0).P[k0];
       for (std::size_t i = 0; i < din_.P.size(); ++i) {
         if (in_K(i)) continue;
         const Sgn sg = sgn(dot(sub(xi, din_.P[i]), sub(xi, din_.P[i])) - score_i);
@@ -736,8 +797,9 @@ class Enumerator {
           continue;
         }
         ++stats.exact_signs;
-        const V3<Rational> beta = {2 * (p0[0] - qin().P[i][0]), 2 * (p0[1] - qin().P[i][1]), 2 * (p0[2] - qin().P[i][2])};
-        const auto [u, v] = quadratic_at(x, 0, beta, qin().P2[i] - qin().P2[k0]);
+        const Inputs<Rational>& q = qobj(i);
+        const V3<Rational> beta = {2 * (p0[0] - q.P[i][0]), 2 * (p0[1] - q.P[i][1]), 2 * (p0[2] - q.P[i][2])};
+        const auto [u, v] = quadratic_at(x, 0, beta, q.P2[i] - q.P2[k0]);
         if (sign_with_root(u, v, x.D) < 0) return false;
       }
       return true;
@@ -748,7 +810,7 @@ class Enumerator {
       const DI a = dot(din_.N[j], xi) - din_.Nd[j];
       if (sgn(a - score_i) == Sgn::Pos || sgn(-a - score_i) == Sgn::Pos) continue;
       if (sgn(a - score_i) == Sgn::Neg && sgn(-a - score_i) == Sgn::Neg) return false;
-      const auto [au, av] = quadratic_at(x, 0, qin().N[j], -qin().Nd[j]);
+      const auto [au, av] = quadratic_at(x, 0, qobj(j).N[j], -qobj(j).Nd[j]);
       if (sign_with_root(au - su, av - sv, x.D) < 0 && sign_with_root(-au - su, -av - sv, x.D) < 0) return false;
     }
     return true;
@@ -817,7 +879,7 @@ class Enumerator {
   }
 
   void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int completion = -1) {
-    const Solved<Rational> s = solve_linear(qin(), K, M, bound_, signs, completion);
+    const Solved<Rational> s = solve_linear(qin(K, M), K, M, bound_, signs, completion);
     if (s.kind == Solved<Rational>::RankDeficient && completion < 0) {
       ++stats.degenerate;
       for (int c = 0; c < 3; ++c) exact_combination(K, M, signs, c);
@@ -838,8 +900,8 @@ class Enumerator {
       const DI score_i = enclose(score, x.D);
       if (best_.found && score_i.hi() < best_.score.lo()) continue;  // cannot be the optimum nor a tie
       if (!minimal_mixed(x, xi, K, score, score_i)) continue;
-      std::vector<int> primitive_signs(qin().C.size());
-      for (std::size_t j = 0; j < qin().C.size(); ++j) {
+      std::vector<int> primitive_signs(din_.C.size());
+      for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) == M.end()) {
           const Sgn sg = din_.torus[j] ? torus_sign(din_, j, xi)
                          : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
@@ -854,19 +916,20 @@ class Enumerator {
           }
           ++stats.exact_signs;
         }
-        if (qin().torus[j]) {
+        const Inputs<Rational>& q = qprim(j);
+        if (q.torus[j]) {
           primitive_signs[j] = torus_sign_exact(x, j);
           continue;
         }
         Rational alpha = 0, gamma;
         V3<Rational> beta;
-        if (qin().ball[j]) {
+        if (q.ball[j]) {
           alpha = 1;
-          beta = {-2 * qin().C[j][0], -2 * qin().C[j][1], -2 * qin().C[j][2]};
-          gamma = qin().Cterm[j];
+          beta = {-2 * q.C[j][0], -2 * q.C[j][1], -2 * q.C[j][2]};
+          gamma = q.Cterm[j];
         } else {
-          beta = qin().C[j];
-          gamma = -qin().Cterm[j];
+          beta = q.C[j];
+          gamma = -q.Cterm[j];
         }
         const auto [u, v] = quadratic_at(x, alpha, beta, gamma);
         primitive_signs[j] = sign_with_root(u, v, x.D);
@@ -912,7 +975,7 @@ class Enumerator {
 
   const Exact& best_exact() {
     if (!best_.exact)
-      best_.exact = exact_candidates(solve_linear(qin(), best_.K, best_.M, bound_, best_.signs, best_.completion), qin())
+      best_.exact = exact_candidates(solve_linear(qin(best_.K, best_.M), best_.K, best_.M, bound_, best_.signs, best_.completion), qin())
           [static_cast<std::size_t>(best_.branch)];
     return *best_.exact;
   }
@@ -920,13 +983,41 @@ class Enumerator {
   const Problem& pr_;
   SolverOptions opt_;
   Inputs<DI> din_;
-  // The exact inputs, built on first use: most solves never leave the intervals, and
-  // converting every input to rationals would cost more than the whole interval pass.
+  // The exact inputs, entry by entry on first use: most solves never leave the
+  // intervals, and even the ones that do need only the few entries of one active set;
+  // converting every input would cost more than the whole interval pass.
   const Inputs<Rational>& qin() const {
-    if (!qin_) qin_ = make_inputs<Rational>(pr_);
+    if (!qin_) {
+      qin_ = empty_inputs<Rational>(pr_);
+      objective_ready_.assign(din_.planes ? din_.N.size() : din_.P.size(), false);
+      primitive_ready_.assign(din_.C.size(), false);
+    }
+    return *qin_;
+  }
+  const Inputs<Rational>& qobj(std::size_t i) const {
+    qin();
+    if (!objective_ready_[i]) {
+      fill_objective(*qin_, pr_, i);
+      objective_ready_[i] = true;
+    }
+    return *qin_;
+  }
+  const Inputs<Rational>& qprim(std::size_t j) const {
+    qin();
+    if (!primitive_ready_[j]) {
+      fill_primitive(*qin_, pr_, j);
+      primitive_ready_[j] = true;
+    }
+    return *qin_;
+  }
+  // The entries one active set's linear system reads.
+  const Inputs<Rational>& qin(const std::vector<int>& K, const std::vector<int>& M) const {
+    for (int i : K) qobj(static_cast<std::size_t>(i));
+    for (int j : M) qprim(static_cast<std::size_t>(j));
     return *qin_;
   }
   mutable std::optional<Inputs<Rational>> qin_;
+  mutable std::vector<bool> objective_ready_, primitive_ready_;
   Bound bound_;
   Best best_;
   std::vector<int> signs_;  // scratch

@@ -143,7 +143,7 @@ bool Problem::contains(const std::vector<int>& primitive_signs) const {
   return false;
 }
 
-Problem::Membership Problem::eval3(int node, const std::vector<int>& signs) const {
+Problem::Membership Problem::eval3(int node, const int* signs) const {
   using M = Membership;
   const Formula& f = nodes_[static_cast<std::size_t>(node)];
   switch (f.op) {
@@ -174,6 +174,9 @@ Problem::Membership Problem::eval3(int node, const std::vector<int>& signs) cons
 }
 
 Problem::Membership Problem::classify(const std::vector<int>& primitive_signs) const {
+  return classify(primitive_signs.data());
+}
+Problem::Membership Problem::classify(const int* primitive_signs) const {
   return root_ < 0 ? Membership::Inside : eval3(root_, primitive_signs);
 }
 

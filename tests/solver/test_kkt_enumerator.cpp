@@ -41,7 +41,17 @@ TEST(KktEnumerator, AntipodeOfASinglePointInABall) {
   ss::Problem p;
   p.add_site({0.3, 0, 0});
   p.set_feasible_region(p.inside(p.add_ball({0, 0, 0}, 1.0)));
-  const ss::SolverResult r = ss::solve_brute_force(p);
+  // The default answer comes from the double intervals; tight_answer rebuilds it exactly.
+  const ss::SolverResult loose = ss::solve_brute_force(p);
+  ASSERT_EQ(loose.status, Status::Optimal);
+  EXPECT_NEAR(loose.point[0], -1.0, 1e-13);
+  EXPECT_NEAR(loose.point[1], 0.0, 1e-13);
+  EXPECT_LE(loose.value_lo, 1.3);
+  EXPECT_GE(loose.value_hi, 1.3);
+  EXPECT_LT(loose.value_hi - loose.value_lo, 1e-12);
+  ss::SolverOptions tight;
+  tight.tight_answer = true;
+  const ss::SolverResult r = ss::solve_brute_force(p, tight);
   ASSERT_EQ(r.status, Status::Optimal);
   EXPECT_DOUBLE_EQ(r.point[0], -1.0);
   EXPECT_DOUBLE_EQ(r.point[1], 0.0);
@@ -264,7 +274,16 @@ TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
     ASSERT_LE(sampled_best, r.value_hi + 1e-9) << "instance " << k << ": a sample beats the optimum";
     // The returned point achieves the value (up to rounding to doubles).
     ASSERT_NEAR(min_distance(p, r.point), 0.5 * (r.value_lo + r.value_hi), 1e-12) << "instance " << k;
-    ASSERT_LE(r.value_hi - r.value_lo, 1e-14 * std::max(1.0, r.value_hi));
+    ASSERT_LE(r.value_hi - r.value_lo, 1e-12 * std::max(1.0, r.value_hi));
+    // The exact rebuild: a tight enclosure meeting the default one (both hold the
+    // optimum), the same point.
+    ss::SolverOptions tight;
+    tight.tight_answer = true;
+    const ss::SolverResult t = ss::solve_brute_force(p, tight);
+    ASSERT_LE(t.value_hi - t.value_lo, 1e-14 * std::max(1.0, t.value_hi));
+    ASSERT_GE(t.value_hi, r.value_lo) << "instance " << k;
+    ASSERT_LE(t.value_lo, r.value_hi) << "instance " << k;
+    for (std::size_t a = 0; a < 3; ++a) ASSERT_NEAR(t.point[a], r.point[a], 1e-12) << "instance " << k;
   }
   std::printf("[ kkt      ] %ld instances, %ld infeasible, %ld ties\n", instances, infeasible, ties);
 }

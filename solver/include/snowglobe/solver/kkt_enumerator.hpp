@@ -51,6 +51,11 @@ struct SolverOptions {
   // ... and the size, relative to the bounding ball's radius, below which such a box
   // is no longer split.
   double torus_leaf = 1e-6;
+  // Rebuild the optimum exactly even when the double intervals decided it: the point is
+  // then the exact optimum rounded to nearest and the value enclosure a few ulps wide
+  // (instead of the intervals' enclosure; SolverResult::point). Costs about a tenth of
+  // a typical solve.
+  bool tight_answer = false;
 };
 
 struct SolverResult {
@@ -58,10 +63,16 @@ struct SolverResult {
   // surface crosses were left (the feasible set, if any, is thinner than the leaf size).
   enum class Status { Optimal, Infeasible, Unbounded, Undecided };
   Status status = Status::Infeasible;
-  // The optimum as doubles: rounded to the nearest double point inside the region
-  // (checked exactly, within 3 ulps per coordinate; the nearest point when none is).
+  // The optimum as doubles, inside the region (checked exactly; moved by at most 3 ulps
+  // per coordinate to get there, left where it is when no such point is). The exact
+  // optimum is rounded to nearest when the combination needed exact arithmetic; when
+  // the double intervals decided it, the point is the midpoint of their enclosure of
+  // the optimum, at most 4096 ulps wide per coordinate (typically 50-250) -- otherwise,
+  // or with SolverOptions::tight_answer, the exact optimum is rebuilt and rounded.
   Vec3 point{};
-  double value_lo = 0, value_hi = 0;  // certified enclosure of the optimal value of F
+  // Certified enclosure of the optimal value of F: a few ulps wide when exact, the
+  // double intervals' width otherwise (relative 1e-14 typically).
+  double value_lo = 0, value_hi = 0;
   std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
   bool tie = false;              // another combination reached the same value at another point

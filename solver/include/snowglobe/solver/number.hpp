@@ -29,16 +29,24 @@ double to_double_up(const Rational& x);
 int sign(const Rational& x);
 int sign(const Integer& x);
 
+// Interval arithmetic runs in the solver's innermost loops, where a call per operation
+// costs more than the operation (GCC declines to inline these on its own).
+#if defined(__GNUC__)
+#define SNOWGLOBE_HOT_INLINE [[gnu::always_inline]] inline
+#else
+#define SNOWGLOBE_HOT_INLINE inline
+#endif
+
 namespace detail {
 // The neighbouring doubles, by bit arithmetic (std::nextafter is a library call, and
 // interval arithmetic calls this twice per operation). Finite x.
-inline double next_up(double x) noexcept {
+SNOWGLOBE_HOT_INLINE double next_up(double x) noexcept {
   if (x == 0.0) return std::numeric_limits<double>::denorm_min();
   auto bits = std::bit_cast<std::uint64_t>(x);
   bits = x > 0 ? bits + 1 : bits - 1;
   return std::bit_cast<double>(bits);
 }
-inline double next_down(double x) noexcept { return -next_up(-x); }
+SNOWGLOBE_HOT_INLINE double next_down(double x) noexcept { return -next_up(-x); }
 }  // namespace detail
 
 // [lo, hi] over doubles with outward rounding (each result widened by one ulp, which is
@@ -54,33 +62,33 @@ class DoubleInterval {
   int certain_sign() const noexcept { return lo_ > 0 ? 1 : (hi_ < 0 ? -1 : 0); }
   bool contains(double x) const noexcept { return lo_ <= x && x <= hi_; }
 
-  friend DoubleInterval operator+(DoubleInterval a, DoubleInterval b) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval operator+(DoubleInterval a, DoubleInterval b) noexcept {
     return {detail::next_down(a.lo_ + b.lo_), detail::next_up(a.hi_ + b.hi_)};
   }
-  friend DoubleInterval operator-(DoubleInterval a, DoubleInterval b) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval operator-(DoubleInterval a, DoubleInterval b) noexcept {
     return {detail::next_down(a.lo_ - b.hi_), detail::next_up(a.hi_ - b.lo_)};
   }
-  friend DoubleInterval operator*(DoubleInterval a, DoubleInterval b) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval operator*(DoubleInterval a, DoubleInterval b) noexcept {
     const double p0 = a.lo_ * b.lo_, p1 = a.lo_ * b.hi_, p2 = a.hi_ * b.lo_, p3 = a.hi_ * b.hi_;
     const double lo = std::min(std::min(p0, p1), std::min(p2, p3));
     const double hi = std::max(std::max(p0, p1), std::max(p2, p3));
     return {detail::next_down(lo), detail::next_up(hi)};
   }
   // Precondition: b does not contain 0 (b.certain_sign() != 0).
-  friend DoubleInterval operator/(DoubleInterval a, DoubleInterval b) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval operator/(DoubleInterval a, DoubleInterval b) noexcept {
     const double p0 = a.lo_ / b.lo_, p1 = a.lo_ / b.hi_, p2 = a.hi_ / b.lo_, p3 = a.hi_ / b.hi_;
     const double lo = std::min(std::min(p0, p1), std::min(p2, p3));
     const double hi = std::max(std::max(p0, p1), std::max(p2, p3));
     return {detail::next_down(lo), detail::next_up(hi)};
   }
-  friend DoubleInterval operator-(DoubleInterval a) noexcept { return {-a.hi_, -a.lo_}; }
-  friend DoubleInterval sqr(DoubleInterval a) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval operator-(DoubleInterval a) noexcept { return {-a.hi_, -a.lo_}; }
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval sqr(DoubleInterval a) noexcept {
     const double l = std::fabs(a.lo_), h = std::fabs(a.hi_);
     const double mx = std::max(l, h), mn = a.contains(0.0) ? 0.0 : std::min(l, h);
     return {mn == 0.0 ? 0.0 : detail::next_down(mn * mn), detail::next_up(mx * mx)};
   }
   // Square root of the nonnegative part; precondition hi >= 0.
-  friend DoubleInterval sqrt(DoubleInterval a) noexcept {
+  SNOWGLOBE_HOT_INLINE friend DoubleInterval sqrt(DoubleInterval a) noexcept {
     const double l = std::max(a.lo_, 0.0);
     return {l == 0.0 ? 0.0 : std::max(0.0, detail::next_down(std::sqrt(l))), detail::next_up(std::sqrt(std::max(a.hi_, 0.0)))};
   }

@@ -99,6 +99,8 @@ class Problem {
   // or unknown. Conservative: Unknown when the signs cannot decide.
   enum class Membership { Outside, Inside, Unknown };
   Membership classify(const std::vector<int>& primitive_signs) const;
+  // The same on a plain array of primitives().size() signs.
+  Membership classify(const int* primitive_signs) const;
 
   // The exact side of primitive j at a point: -1 inside, 0 on its surface, +1 outside.
   // Rational arithmetic: for tests and for checking answers, not for inner loops.
@@ -108,7 +110,7 @@ class Problem {
 
  private:
   bool eval(int node, const std::vector<int>& signs) const;
-  Membership eval3(int node, const std::vector<int>& signs) const;
+  Membership eval3(int node, const int* signs) const;
   std::vector<Vec3> sites_;
   std::vector<WeightedPlane> planes_;
   std::vector<Primitive> primitives_;
