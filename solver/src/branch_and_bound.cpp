@@ -23,6 +23,7 @@ struct Box {
   std::uint32_t sites, n_sites;        // into the site pool
   std::uint32_t surfaces, n_surfaces;  // into the surface pool
   std::uint32_t signs;                 // into the sign pool: one sign per primitive
+  std::uint32_t conjuncts, n_conjuncts;  // into the conjunct pool: the ones not yet certain
   bool operator<(const Box& o) const { return ub < o.ub; }
 };
 
@@ -153,6 +154,33 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     if (mx + err < 0) return -1;
     return 0;
   };
+  // The region as a conjunction (the root's children when it is an And, else the root):
+  // a conjunct certainly satisfied on a box is for all its sub-boxes, and its surfaces
+  // cannot be active there -- near the optimum, S is the intersection of the others --
+  // so a box tracks its undecided conjuncts, and only their surfaces count.
+  std::vector<int> conjunct_nodes;
+  std::vector<std::vector<int>> conjunct_primitives;
+  {
+    const int root = problem.root();
+    const auto& nodes = problem.nodes();
+    if (root >= 0 && nodes[static_cast<std::size_t>(root)].op == Formula::Op::And)
+      conjunct_nodes = nodes[static_cast<std::size_t>(root)].children;
+    else if (root >= 0)
+      conjunct_nodes = {root};
+    for (int c : conjunct_nodes) {
+      std::vector<int> prims, stack{c};
+      while (!stack.empty()) {
+        const Formula& f = nodes[static_cast<std::size_t>(stack.back())];
+        stack.pop_back();
+        if (f.op == Formula::Op::Inside || f.op == Formula::Op::Outside) prims.push_back(f.primitive);
+        else stack.insert(stack.end(), f.children.begin(), f.children.end());
+      }
+      std::sort(prims.begin(), prims.end());
+      prims.erase(std::unique(prims.begin(), prims.end()), prims.end());
+      conjunct_primitives.push_back(std::move(prims));
+    }
+  }
+  std::vector<char> relevant(np, 0);  // scratch: primitives of the box's undecided conjuncts
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
   // down to torus_leaf, and the ones left bound the optimum from above.
   const bool has_torus = problem.has_torus();
@@ -180,7 +208,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     return tried_packed.insert(a, b);
   };
   std::vector<int> K, M;
-  std::vector<int> site_pool, surface_pool, sign_pool;
+  std::vector<int> site_pool, surface_pool, sign_pool, conjunct_pool;
   site_pool.reserve(64 * n);
   surface_pool.reserve(64 * np);
   sign_pool.reserve(64 * np);
@@ -192,14 +220,16 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   {
     const double R = bb.s;
     Box root{{bb.v[0] - R, bb.v[1] - R, bb.v[2] - R}, {bb.v[0] + R, bb.v[1] + R, bb.v[2] + R}, INFINITY, 0,
-             0, static_cast<std::uint32_t>(n), 0, static_cast<std::uint32_t>(np), 0};
+             0, static_cast<std::uint32_t>(n), 0, static_cast<std::uint32_t>(np), 0,
+             0, static_cast<std::uint32_t>(conjunct_nodes.size())};
+    for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) conjunct_pool.push_back(static_cast<int>(c));
     for (std::size_t i = 0; i < n; ++i) site_pool.push_back(static_cast<int>(i));
     for (std::size_t j = 0; j < np; ++j) surface_pool.push_back(static_cast<int>(j));
     sign_pool.assign(np, 0);
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<int> still_sites, still_surfaces, at_centre(np);
+  std::vector<int> still_sites, still_surfaces, still_conjuncts, at_centre(np);
   std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box
   while (!queue.empty()) {
     std::pop_heap(queue.begin(), queue.end());
@@ -226,8 +256,34 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
       }
     }
-    // The parent was not certainly outside; with no new sign, neither is the child.
-    if (changed && problem.classify(&sign_pool[box.signs]) == Problem::Membership::Outside) continue;
+    // The undecided conjuncts, when a sign changed (else they stay the parent's): one
+    // certainly violated excludes the box, the certainly satisfied ones drop out, and
+    // the surfaces that count are those of the rest.
+    if (changed) {
+      const int* signs = &sign_pool[box.signs];
+      bool outside = false;
+      still_conjuncts.clear();
+      for (std::uint32_t q = 0; q < box.n_conjuncts && !outside; ++q) {
+        const int c = conjunct_pool[box.conjuncts + q];
+        const Problem::Membership m = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs);
+        if (m == Problem::Membership::Outside) outside = true;
+        else if (m == Problem::Membership::Unknown) still_conjuncts.push_back(c);
+      }
+      if (outside) continue;
+      if (still_conjuncts.size() != box.n_conjuncts) {
+        box.conjuncts = static_cast<std::uint32_t>(conjunct_pool.size());
+        box.n_conjuncts = static_cast<std::uint32_t>(still_conjuncts.size());
+        conjunct_pool.insert(conjunct_pool.end(), still_conjuncts.begin(), still_conjuncts.end());
+      }
+      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
+        for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 1;
+      std::size_t kept = 0;
+      for (int j : still_surfaces)
+        if (relevant[static_cast<std::size_t>(j)]) still_surfaces[kept++] = j;
+      still_surfaces.resize(kept);
+      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
+        for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
+    }
     double ub = INFINITY;
     for (std::uint32_t q = 0; q < box.n_sites; ++q) {
       const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
@@ -252,7 +308,10 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         }
       }
       const int* centre_signs = still_surfaces.empty() ? &sign_pool[box.signs] : at_centre.data();
-      if (certain && problem.classify(centre_signs) == Problem::Membership::Inside) {
+      for (std::uint32_t q = 0; q < box.n_conjuncts && certain; ++q)
+        certain = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])], centre_signs) ==
+                  Problem::Membership::Inside;
+      if (certain) {
         double value = INFINITY;
         for (int i : still_sites) {
           double mn, mx;

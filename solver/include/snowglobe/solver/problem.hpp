@@ -99,8 +99,9 @@ class Problem {
   // or unknown. Conservative: Unknown when the signs cannot decide.
   enum class Membership { Outside, Inside, Unknown };
   Membership classify(const std::vector<int>& primitive_signs) const;
-  // The same on a plain array of primitives().size() signs.
+  // The same on a plain array of primitives().size() signs, and for one node's subformula.
   Membership classify(const int* primitive_signs) const;
+  Membership classify_node(int node, const int* primitive_signs) const { return eval3(node, primitive_signs); }
 
   // The exact side of primitive j at a point: -1 inside, 0 on its surface, +1 outside.
   // Rational arithmetic: for tests and for checking answers, not for inner loops.
