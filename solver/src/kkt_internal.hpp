@@ -522,7 +522,7 @@ class Enumerator {
       const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
       r.point[k] = 0.5 * v.lo_double() + 0.5 * v.hi_double();
     }
-    r.point = feasible_rounding(r.point);
+    r.point = feasible_rounding(r.point, best_.M);
     const auto [su, sv] = score_exact(e, best_.K, best_.signs);
     const MpfrInterval score = MpfrInterval(su, 256) + MpfrInterval(sv, 256) * sd;
     const MpfrInterval value = din_.planes ? score : sqrt(score);  // sites score t², planes t
@@ -579,7 +579,7 @@ class Enumerator {
       if (x[k].hi() - x[k].lo() > kAnswerUlps * std::numeric_limits<double>::epsilon() * std::max(m, 1e-300)) return false;
       r.point[k] = 0.5 * x[k].lo() + 0.5 * x[k].hi();
     }
-    r.point = feasible_rounding(r.point);
+    r.point = feasible_rounding(r.point, best_.M);
     const DI value = din_.planes ? best_.score : sqrt(best_.score);  // sites score t², planes t
     r.value_lo = value.lo();
     r.value_hi = value.hi();
@@ -649,25 +649,70 @@ class Enumerator {
     return pr_.contains(sg);
   }
   // The optimum rounded to doubles may fall just outside the region (it usually lies on
-  // a constraint surface): the nearest feasible double point within a few ulps per
-  // coordinate, nearest first; the rounded point itself when there is none.
-  Vec3 feasible_rounding(const Vec3& x) const {
+  // its active surfaces M): first a walk off those surfaces to their feasible sides,
+  // 1, 2, 4, ... 4096 ulps per coordinate (the interval answer may sit that far from the
+  // exact optimum), then the 26 neighbouring double points; the rounded point itself
+  // when none is feasible.
+  Vec3 feasible_rounding(const Vec3& x, const std::vector<int>& M) const {
     if (feasible_point(x)) return x;
-    constexpr int kUlps = 3;
-    auto step = [](double v, int k) {
-      for (; k > 0; --k) v = next_up(v);
-      for (; k < 0; ++k) v = next_down(v);
+    auto step = [](double v, int dir, int k) {
+      for (; k > 0; --k) v = dir > 0 ? next_up(v) : next_down(v);
       return v;
     };
-    for (int radius = 1; radius <= kUlps; ++radius)
-      for (int i = -radius; i <= radius; ++i)
-        for (int j = -radius; j <= radius; ++j)
-          for (int k = -radius; k <= radius; ++k) {
-            if (std::max({std::abs(i), std::abs(j), std::abs(k)}) != radius) continue;
-            const Vec3 y{step(x[0], i), step(x[1], j), step(x[2], k)};
-            if (feasible_point(y)) return y;
-          }
+    // Along the direction itself, its largest component moving by 1, 2, 4, ... ulps.
+    const V3<double> dir = inward_direction(x, M);
+    std::size_t big = 0;
+    for (std::size_t k = 1; k < 3; ++k)
+      if (std::fabs(dir[k]) > std::fabs(dir[big])) big = k;
+    if (dir[big] != 0) {
+      const double ulp = next_up(std::fabs(x[big])) - std::fabs(x[big]);
+      for (int ulps = 1; ulps <= 4096; ulps *= 2) {
+        const double t = ulps * ulp / std::fabs(dir[big]);
+        Vec3 y;
+        for (std::size_t k = 0; k < 3; ++k) y[k] = x[k] + t * dir[k];
+        if (feasible_point(y)) return y;
+      }
+    }
+    for (int i = -1; i <= 1; ++i)
+      for (int j = -1; j <= 1; ++j)
+        for (int k = -1; k <= 1; ++k) {
+          const Vec3 y{step(x[0], i, std::abs(i)), step(x[1], j, std::abs(j)), step(x[2], k, std::abs(k))};
+          if ((i != 0 || j != 0 || k != 0) && feasible_point(y)) return y;
+        }
     return x;
+  }
+  // Sum over the active surfaces of the unit normal towards the side the region takes
+  // there (the side with which the formula holds, the other signs as at x); torus
+  // surfaces, and surfaces with the region on both sides, contribute nothing.
+  V3<double> inward_direction(const Vec3& x, const std::vector<int>& M) const {
+    std::vector<int> sg(din_.C.size());
+    const V3<DI> xi{DI(x[0]), DI(x[1]), DI(x[2])};
+    for (std::size_t j = 0; j < din_.C.size(); ++j) {
+      if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // 0: on it
+      const Sgn s = din_.torus[j] ? torus_sign(din_, j, xi)
+                    : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
+                                   : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
+      sg[j] = (s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(static_cast<int>(j), x);
+    }
+    V3<double> d{0, 0, 0};
+    for (int j : M) {
+      const auto J = static_cast<std::size_t>(j);
+      if (din_.torus[J]) continue;
+      sg[J] = -1;
+      const bool inside_ok = pr_.contains(sg);
+      sg[J] = 1;
+      const bool outside_ok = pr_.contains(sg);
+      sg[J] = 0;
+      if (inside_ok == outside_ok) continue;
+      const Primitive& q = pr_.primitives()[J];
+      const double side = outside_ok ? 1.0 : -1.0;  // g increases outwards
+      V3<double> g{};
+      for (std::size_t k = 0; k < 3; ++k) g[k] = q.kind == Primitive::Kind::Ball ? x[k] - q.v[k] : q.v[k];
+      const double len = std::hypot(g[0], g[1], g[2]);
+      if (len > 0)
+        for (std::size_t k = 0; k < 3; ++k) d[k] += side * g[k] / len;
+    }
+    return d;
   }
 
   // The torus's side at the exact point X + Y sqrt(D): E and G in Q(sqrt D).

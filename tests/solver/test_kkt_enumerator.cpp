@@ -227,7 +227,7 @@ TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
   st::Rng rng(st::test_seed(4201));
   const long instances = st::scaled(120);
-  long infeasible = 0, ties = 0;
+  long infeasible = 0, ties = 0, answered = 0, point_feasible = 0;
   for (long k = 0; k < instances; ++k) {
     ss::Problem p;
     const int n = 3 + static_cast<int>(k % 5);
@@ -271,6 +271,8 @@ TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
     }
     ASSERT_EQ(r.status, Status::Optimal) << "instance " << k;
     ties += r.tie;
+    ++answered;
+    point_feasible += p.contains_point(r.point);
     ASSERT_LE(sampled_best, r.value_hi + 1e-9) << "instance " << k << ": a sample beats the optimum";
     // The returned point achieves the value (up to rounding to doubles).
     ASSERT_NEAR(min_distance(p, r.point), 0.5 * (r.value_lo + r.value_hi), 1e-12) << "instance " << k;
@@ -285,7 +287,11 @@ TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
     ASSERT_LE(t.value_lo, r.value_hi) << "instance " << k;
     for (std::size_t a = 0; a < 3; ++a) ASSERT_NEAR(t.point[a], r.point[a], 1e-12) << "instance " << k;
   }
-  std::printf("[ kkt      ] %ld instances, %ld infeasible, %ld ties\n", instances, infeasible, ties);
+  std::printf("[ kkt      ] %ld instances, %ld infeasible, %ld ties, %ld of %ld answer points exactly feasible\n", instances,
+              infeasible, ties, point_feasible, answered);
+  // The answer point is moved into the region when a double point nearby is: nearly
+  // always (thin wedges between active surfaces can hold none).
+  EXPECT_GE(point_feasible, answered * 95 / 100);
 }
 
 TEST(KktEnumerator, WeightedPlanesAnalytic) {
