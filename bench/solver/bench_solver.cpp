@@ -34,7 +34,11 @@ ss::Problem make_instance(int sites, int forbidden, unsigned seed) {
     const auto* v = dt.vertices(t);
     p.add_delaunay_simplex({int(v[0]), int(v[1]), int(v[2]), int(v[3])});
   });
-  const int globe = p.add_ball({0.05, 0, 0}, 0.45), pick = p.add_ball({0, 0, 0}, 0.4);
+  // The picking ball strictly inside the globe: until 2026-12-15 they were internally
+  // tangent (0.45 = 0.4 + 0.05), a degenerate pair whose tangent point every site's
+  // combination with both spheres escalated to exact arithmetic (tangency is covered
+  // by the tests; refinement's own instances escalate 0.3% of combinations).
+  const int globe = p.add_ball({0.05, 0, 0}, 0.46), pick = p.add_ball({0, 0, 0}, 0.4);
   std::vector<int> all{p.inside(globe), p.inside(pick)};
   for (int f = 0; f < forbidden; ++f) {
     ss::Vec3 n{u(g), u(g), u(g)};

@@ -319,6 +319,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           value = std::min(value, mn);
         }
         point_bound = std::max(point_bound, value);
+        e.raise_floor(point_bound);
         if (has_torus && value > best_centre.lo) best_centre = {true, {c[0], c[1], c[2]}, value};
       }
     }

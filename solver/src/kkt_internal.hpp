@@ -536,6 +536,11 @@ class Enumerator {
   // A certain lower bound on the optimal score so far (t² for sites, t for planes), or
   // -infinity before any feasible candidate.
   double incumbent() const { return best_.found ? best_.score.lo() : -INFINITY; }
+  // A certain lower bound on the optimal score from elsewhere (branch and bound's
+  // feasible box centres): candidates certainly below it are neither the optimum nor a
+  // tie, and are dropped before any decision -- notably a lone site's own position
+  // (score 0), which often lies exactly on a constraint sphere and would escalate.
+  void raise_floor(double score) { floor_ = std::max(floor_, score); }
 
  private:
   void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
@@ -893,7 +898,7 @@ class Enumerator {
       // A candidate certainly below the incumbent can be neither the optimum nor a tie,
       // whatever its feasibility: drop it before any decision that might need exactness.
       const DI score = score_interval(x, K, signs);
-      if (best_.found && score.hi() < best_.score.lo()) continue;
+      if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
       // Minimality next: most candidates are nearer some other function, a cheap rejection.
       const Sgn minimal = minimal_interval(x, K, score);
       if (minimal == Sgn::Unknown) return false;
@@ -943,7 +948,7 @@ class Enumerator {
       const V3<DI> xi = enclose(x);
       const auto score = score_exact(x, K, signs);
       const DI score_i = enclose(score, x.D);
-      if (best_.found && score_i.hi() < best_.score.lo()) continue;  // cannot be the optimum nor a tie
+      if (score_i.hi() < floor_ || (best_.found && score_i.hi() < best_.score.lo())) continue;  // cannot be the optimum nor a tie
       if (!minimal_mixed(x, xi, K, score, score_i)) continue;
       std::vector<int> primitive_signs(din_.C.size());
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
@@ -1065,6 +1070,7 @@ class Enumerator {
   mutable std::vector<bool> objective_ready_, primitive_ready_;
   Bound bound_;
   Best best_;
+  double floor_ = -INFINITY;
   std::vector<int> signs_;  // scratch
 };
 
