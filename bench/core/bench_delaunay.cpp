@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <malloc.h>
@@ -170,6 +171,46 @@ void cgal_remove(benchmark::State& state) {
   state.counters["removals_per_s"] =
       benchmark::Counter(static_cast<double>(pts.size() / 10) * state.iterations(), benchmark::Counter::kIsRate);
 }
+
+// The shared machines swing by 15% and more between runs, so a ratio of two separate
+// benchmarks is noise at the 1.0 target: this one alternates the two kernels on the
+// same 10^6 uniform points (5 rounds, 2 in smoke mode) and reports each one's median
+// rate and the median and range of the per-round ratios.
+void paired_uniform(benchmark::State& state) {
+  const std::vector<double> xyz = make_input(kUniform, scaled(1000000));
+  const auto pts = to_cgal(xyz);
+  const int rounds = std::getenv("SNOWGLOBE_BENCH_SMOKE") ? 2 : 5;
+  std::vector<double> ours, theirs, ratio;
+  for (auto _ : state) {
+    for (int r = 0; r < rounds; ++r) {
+      auto t0 = std::chrono::steady_clock::now();
+      {
+        sc::Delaunay dt;
+        dt.insert_range(xyz);
+        benchmark::DoNotOptimize(dt.num_finite_tets());
+      }
+      auto t1 = std::chrono::steady_clock::now();
+      {
+        CgalDt dt(pts.begin(), pts.end());
+        benchmark::DoNotOptimize(dt.number_of_finite_cells());
+      }
+      auto t2 = std::chrono::steady_clock::now();
+      const double n = static_cast<double>(pts.size());
+      ours.push_back(n / std::chrono::duration<double>(t1 - t0).count());
+      theirs.push_back(n / std::chrono::duration<double>(t2 - t1).count());
+      ratio.push_back(ours.back() / theirs.back());
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["snowglobe_pts_per_s"] = median(ours);
+  state.counters["cgal_pts_per_s"] = median(theirs);
+  state.counters["ratio_median"] = median(ratio);
+  state.counters["ratio_min"] = *std::min_element(ratio.begin(), ratio.end());
+  state.counters["ratio_max"] = *std::max_element(ratio.begin(), ratio.end());
+}
 #endif
 
 void inputs(benchmark::internal::Benchmark* b) {
@@ -186,6 +227,7 @@ BENCHMARK(cgal_construct)->Apply(inputs);
 #endif
 BENCHMARK(snowglobe_remove)->Arg(100000)->Unit(benchmark::kMillisecond)->Iterations(1);
 #ifdef SNOWGLOBE_HAVE_CGAL
+BENCHMARK(paired_uniform)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(cgal_remove)->Arg(100000)->Unit(benchmark::kMillisecond)->Iterations(1);
 #endif
 BENCHMARK_MAIN();
