@@ -24,7 +24,6 @@ struct Box {
   std::uint32_t surfaces, n_surfaces;  // into the surface pool
   std::uint32_t signs;                 // into the sign pool: one sign per primitive
   std::uint32_t conjuncts, n_conjuncts;  // into the conjunct pool: the ones not yet certain
-  bool operator<(const Box& o) const { return ub < o.ub; }
 };
 
 // Box bounds are computed in plain doubles and widened afterwards: every quantity below
@@ -212,9 +211,27 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   site_pool.reserve(64 * n);
   surface_pool.reserve(64 * np);
   sign_pool.reserve(64 * np);
-  std::vector<Box> queue;  // a binary heap
+  // A binary heap of (upper bound, index) into the stored boxes: sifting moves 16 bytes
+  // instead of a whole box. Popped boxes' slots are reused.
+  struct Entry {
+    double ub;
+    std::uint32_t box;
+    bool operator<(const Entry& o) const { return ub < o.ub; }
+  };
+  std::vector<Entry> queue;
+  std::vector<Box> boxes;
+  std::vector<std::uint32_t> free_slots;
   auto push = [&](const Box& b) {
-    queue.push_back(b);
+    std::uint32_t slot;
+    if (!free_slots.empty()) {
+      slot = free_slots.back();
+      free_slots.pop_back();
+      boxes[slot] = b;
+    } else {
+      slot = static_cast<std::uint32_t>(boxes.size());
+      boxes.push_back(b);
+    }
+    queue.push_back({b.ub, slot});
     std::push_heap(queue.begin(), queue.end());
   };
   {
@@ -229,11 +246,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<int> still_sites, still_surfaces, still_conjuncts, at_centre(np);
+  std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre(np);
   std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box
   while (!queue.empty()) {
     std::pop_heap(queue.begin(), queue.end());
-    Box box = queue.back();
+    Box box = boxes[queue.back().box];
+    free_slots.push_back(queue.back().box);
     queue.pop_back();
     if (box.ub < std::max(e.incumbent(), point_bound)) continue;  // cannot beat what is known
     ++e.stats.boxes;
@@ -342,12 +360,19 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         unresolved_ub = std::max(unresolved_ub, ub);
       }
       // Every combination of the local functions and surfaces, once per solve.
+      live_nodes.clear();
+      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
+        live_nodes.push_back(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]);
+      const Enumerator::LocalBox local{{box.lo[0], box.lo[1], box.lo[2]}, {box.hi[0], box.hi[1], box.hi[2]},
+                                       &still_sites, &still_surfaces, &sign_pool[box.signs], &live_nodes};
+      e.set_local(&local);
       for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
         if (k.empty()) return;
         for_each_subset(still_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
           if (first_time(k, m)) e.consider(k, m);
         });
       });
+      e.set_local(nullptr);
       continue;
     }
     // Split along the longest axis; the children inherit what can still matter.

@@ -542,6 +542,19 @@ class Enumerator {
   // (score 0), which often lies exactly on a constraint sphere and would escalate.
   void raise_floor(double score) { floor_ = std::max(floor_, score); }
 
+  // Branch and bound's current leaf box. A candidate certainly inside it needs only the
+  // box's own sites for minimality (the others are certainly farther anywhere in it) and
+  // only the surfaces of its undecided conjuncts for feasibility (every other conjunct
+  // certainly holds on it); candidates outside it are checked against everything.
+  struct LocalBox {
+    double lo[3], hi[3];
+    const std::vector<int>* sites;      // the sites that can be nearest in the box
+    const std::vector<int>* surfaces;   // the undecided conjuncts' surfaces crossing it
+    const int* signs;                   // every primitive's sign on the box (0: crossing)
+    const std::vector<int>* conjuncts;  // formula nodes of the undecided conjuncts
+  };
+  void set_local(const LocalBox* box) { local_ = box; }
+
  private:
   void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
     ++stats.combinations;
@@ -899,6 +912,12 @@ class Enumerator {
       // whatever its feasibility: drop it before any decision that might need exactness.
       const DI score = score_interval(x, K, signs);
       if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
+      if (local_ && !din_.planes && inside(x, *local_)) {
+        const Sgn keep_it = local_decision(x, K, M, score);
+        if (keep_it == Sgn::Unknown) return false;
+        if (keep_it == Sgn::Pos) keep.push_back({static_cast<int>(b), score});
+        continue;
+      }
       // Minimality next: most candidates are nearer some other function, a cheap rejection.
       const Sgn minimal = minimal_interval(x, K, score);
       if (minimal == Sgn::Unknown) return false;
@@ -926,6 +945,34 @@ class Enumerator {
       if (!best_.found || d.score.lo() > best_.score.hi()) set_best(K, M, signs, d.branch, d.score, std::nullopt);
     }
     return true;
+  }
+
+  static bool inside(const V3<DI>& x, const LocalBox& b) {
+    for (std::size_t k = 0; k < 3; ++k)
+      if (x[k].lo() < b.lo[k] || x[k].hi() > b.hi[k]) return false;
+    return true;
+  }
+  // For a candidate certainly inside the local box: Pos keep (minimal and feasible), Neg
+  // drop, Unknown when the intervals cannot tell.
+  Sgn local_decision(const V3<DI>& x, const std::vector<int>& K, const std::vector<int>& M, const DI& score) {
+    for (int i : *local_->sites) {
+      if (std::find(K.begin(), K.end(), i) != K.end()) continue;
+      const auto I = static_cast<std::size_t>(i);
+      const Sgn sg = sgn(dot(sub(x, din_.P[I]), sub(x, din_.P[I])) - score);
+      if (sg == Sgn::Neg) return Sgn::Neg;
+      if (sg != Sgn::Pos) return Sgn::Unknown;
+    }
+    signs_.assign(local_->signs, local_->signs + din_.C.size());
+    for (int jj : *local_->surfaces) {
+      if (std::find(M.begin(), M.end(), jj) != M.end()) continue;  // on it: either side
+      const auto j = static_cast<std::size_t>(jj);
+      const Sgn sg = din_.torus[j] ? torus_sign(din_, j, x)
+                     : din_.ball[j] ? sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
+                                    : sgn(dot(din_.C[j], x) - din_.Cterm[j]);
+      if (sg == Sgn::Unknown || sg == Sgn::Zero) return Sgn::Unknown;
+      signs_[j] = as_int(sg);
+    }
+    return pr_.all_hold(*local_->conjuncts, signs_, M) ? Sgn::Pos : Sgn::Neg;
   }
 
   void exact_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int completion = -1) {
@@ -1071,6 +1118,7 @@ class Enumerator {
   Bound bound_;
   Best best_;
   double floor_ = -INFINITY;
+  const LocalBox* local_ = nullptr;
   std::vector<int> signs_;  // scratch
 };
 

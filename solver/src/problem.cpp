@@ -143,6 +143,20 @@ bool Problem::contains(const std::vector<int>& primitive_signs) const {
   return false;
 }
 
+bool Problem::all_hold(const std::vector<int>& nodes, std::vector<int>& signs, const std::vector<int>& boundary) const {
+  for (std::uint32_t choice = 0; choice < (1u << boundary.size()); ++choice) {
+    for (std::size_t k = 0; k < boundary.size(); ++k) signs[static_cast<std::size_t>(boundary[k])] = (choice >> k) & 1u ? 1 : -1;
+    bool all = true;
+    for (int node : nodes)
+      if (!eval(node, signs)) {
+        all = false;
+        break;
+      }
+    if (all) return true;
+  }
+  return false;
+}
+
 Problem::Membership Problem::eval3(int node, const int* signs) const {
   using M = Membership;
   const Formula& f = nodes_[static_cast<std::size_t>(node)];

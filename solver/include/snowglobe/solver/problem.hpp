@@ -93,6 +93,10 @@ class Problem {
   // boundary. A boundary primitive may be taken on either side (the closure of S):
   // true when some choice of sides for the zero entries satisfies the formula.
   bool contains(const std::vector<int>& primitive_signs) const;
+  // Whether every one of the given nodes holds for some choice of sides of the
+  // primitives listed in boundary (their entries of signs are overwritten; the others
+  // must be nonzero for the primitives the nodes test). 2^|boundary| evaluations.
+  bool all_hold(const std::vector<int>& nodes, std::vector<int>& signs, const std::vector<int>& boundary) const;
 
   // Three-valued evaluation for a region of space (a box) given each primitive's sign
   // there (0: unknown, its surface may cross): certainly inside S, certainly outside,
