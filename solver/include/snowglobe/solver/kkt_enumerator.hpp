@@ -97,10 +97,13 @@ SolverResult solve_brute_force(const Problem& problem, const SolverOptions& opti
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options = {});
 
 // Spatial branch and bound in front of the same certified enumeration: boxes of the
-// region's bounding ball are split best-first while their interval upper bound on F can
-// beat the incumbent; in each surviving small box, only the sites that can be nearest
-// there and the surfaces that cross it are enumerated. The optimum lies in a surviving
-// box with its whole active set local to it, so the answer is the same.
+// region's bounding ball are split best-first while their upper bound on F (plain
+// doubles with a sound rounding margin) can beat the incumbent; in each surviving small
+// box, only the sites that can be nearest there and the surfaces that cross it are
+// enumerated -- and of those, only the surfaces of the region's conjuncts not already
+// certainly satisfied on the box. The optimum lies in a surviving box with its whole
+// active set local to it, so the answer is the same. Feasible box centres bound the
+// optimum from below, and candidates certainly under that bound are dropped unexamined.
 SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver
