@@ -48,6 +48,53 @@ inline void distance2_range(const double* lo, const double* hi, const double* p,
   }
 }
 
+// An upper bound on max over the box of min(|x - p|², |x - q|²). The region where p is
+// the nearer is the box cut by the bisector halfspace, a polytope whose vertices are box
+// corners and the points where box edges cross the bisector plane; |x - p|² is convex,
+// so it peaks at one of them. Plain doubles: the corner values carry the relative
+// margin of distance2_range, and a crossing -- where the rounded g = |x - p|² - |x - q|²
+// changes sign by more than its error -- is computed at t = g0 / (g0 - g1) along the
+// edge, its value widened by the distance's slope times the crossing's position error
+// (|dt| <= (e0 + e1) / (|g0 - g1| - e0 - e1) for errors e of g); an edge whose sign change is not
+// certain is bounded by its endpoints' larger distance (both are convex along it).
+double nearer_of_two_bound(const double* lo, const double* hi, const double* p, const double* q) {
+  constexpr double u = 1.2e-16;  // unit roundoff, rounded up
+  auto d2 = [](const double* x, const double* s) {
+    const double a = x[0] - s[0], b = x[1] - s[1], c = x[2] - s[2];
+    return a * a + b * b + c * c;
+  };
+  double corner[8][3], dp[8], dq[8], best = 0;
+  for (int c = 0; c < 8; ++c) {
+    for (int k = 0; k < 3; ++k) corner[c][k] = (c >> k) & 1 ? hi[k] : lo[k];
+    dp[c] = d2(corner[c], p);
+    dq[c] = d2(corner[c], q);
+    best = std::max(best, std::min(dp[c], dq[c]));
+  }
+  best = widen_up(best);
+  for (int c = 0; c < 8; ++c)
+    for (int k = 0; k < 3; ++k) {
+      const int o = c | (1 << k);
+      if (o == c) continue;
+      const double g0 = dp[c] - dq[c], g1 = dp[o] - dq[o];
+      const double e0 = 8 * u * (dp[c] + dq[c]) + kAbs, e1 = 8 * u * (dp[o] + dq[o]) + kAbs;
+      const bool certain = (g0 > e0 && g1 < -e1) || (g0 < -e0 && g1 > e1);
+      if (!certain) {
+        if ((g0 > e0 && g1 > e1) || (g0 < -e0 && g1 < -e1)) continue;  // no crossing
+        best = std::max(best, widen_up(std::max({dp[c], dq[c], dp[o], dq[o]})));
+        continue;
+      }
+      const double t = g0 / (g0 - g1);
+      const double dt = (e0 + e1) / (std::fabs(g0 - g1) - e0 - e1) + 4 * u;  // > 0: |g0|, |g1| exceed e0, e1
+      const double len = hi[k] - lo[k];
+      double x[3] = {corner[c][0], corner[c][1], corner[c][2]};
+      x[k] = lo[k] + t * len;
+      const double dx = dt * len + 4 * u * (std::fabs(lo[k]) + std::fabs(hi[k]));
+      const double v = std::max(d2(x, p), d2(x, q));
+      best = std::max(best, widen_up(v + 2 * (std::sqrt(v) + dx) * dx * (1 + 8 * u)));
+    }
+  return best;
+}
+
 // Open-addressing set of packed active sets (std::unordered_set allocates per insert,
 // and a solve inserts every combination it enumerates).
 class PackedSet {
@@ -307,6 +354,21 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
       objective_range(i, box.lo, box.hi, range_lo[i], range_hi[i]);
       ub = std::min(ub, range_hi[i]);
+    }
+    if (!planes && box.n_sites >= 2) {
+      // The nearer of the two sites with the smallest single-site bounds bounds F too,
+      // and much more tightly where their cells meet (half the boxes, or fewer).
+      std::size_t i1 = n, i2 = n;
+      for (std::uint32_t q = 0; q < box.n_sites; ++q) {
+        const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
+        if (i1 == n || range_hi[i] < range_hi[i1]) {
+          i2 = i1;
+          i1 = i;
+        } else if (i2 == n || range_hi[i] < range_hi[i2]) {
+          i2 = i;
+        }
+      }
+      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, problem.sites()[i1].data(), problem.sites()[i2].data()));
     }
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     still_sites.clear();

@@ -189,6 +189,25 @@ void expect_same(const ss::SolverResult& a, const ss::SolverResult& b, long k, c
   }
 }
 
+// Sites on a coarse lattice, the globe centred on a lattice point: bisector planes pass
+// exactly through the dyadic corners and edges of branch and bound's boxes, the cases
+// where its box bounds must decide signs of exact zeros.
+TEST(KktEnumerator, BranchAndBoundOnLatticeSitesEqualsBruteForce) {
+  st::Rng rng(st::test_seed(4207));
+  const long instances = st::scaled(400);
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    const int sites = 4 + static_cast<int>(k % 5);
+    for (int i = 0; i < sites; ++i)
+      p.add_site({0.25 * std::floor(rng.uniform(-4, 4)), 0.25 * std::floor(rng.uniform(-4, 4)), 0.25 * std::floor(rng.uniform(-4, 4))});
+    const int globe = p.add_ball({0, 0, 0}, k % 2 ? 1.0 : 0.75);
+    const int pick = p.add_ball({0.25, 0, 0}, 0.75);
+    p.set_feasible_region(p.all_of({p.inside(globe), p.inside(pick)}));
+    const ss::SolverResult brute = ss::solve_brute_force(p);
+    expect_same(ss::solve_branch_and_bound(p), brute, k, "branch and bound vs brute force (lattice)");
+  }
+}
+
 TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
   st::Rng rng(st::test_seed(4202));
   const long instances = st::scaled(10000);
