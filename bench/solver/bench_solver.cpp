@@ -11,6 +11,8 @@
 #include <random>
 
 #include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/refine/refiner.hpp>
+#include <snowglobe/refine/strategy.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
 
 namespace ss = snowglobe::solver;
@@ -80,7 +82,92 @@ void run(benchmark::State& state) {
   state.counters["escalated_pct"] = 100.0 * static_cast<double>(escalated) / static_cast<double>(std::max<std::uint64_t>(1, combos));
 }
 
+// The placement problems refinement itself poses: a recording strategy around the
+// snow-globe one collects each poor tet's first placement problem (with forbidden
+// regions; spindle-torus ones included) while the unit cube with random interior points
+// is refined at rho_bar 1.4, sigma_bar 0.02. These are the "typical snow-globe
+// instances" of issue 4, as the engine builds them.
+class Recorder final : public snowglobe::refine::SteinerStrategy {
+ public:
+  explicit Recorder(std::vector<ss::Problem>& out)
+      : inner_(snowglobe::refine::make_strategy(snowglobe::refine::StrategyKind::SnowGlobeDistance)), out_(out) {}
+  const char* name() const noexcept override { return "recorder"; }
+  bool removes_slivers() const noexcept override { return true; }
+  snowglobe::refine::Placement place(const snowglobe::refine::StrategyContext& ctx,
+                                     const snowglobe::refine::PoorTet& t) override {
+    if (auto pp = snowglobe::refine::placement_problem(ctx.mesh, ctx.params, t, snowglobe::refine::PlacementObjective::Distance,
+                                                       ctx.params.sigma_bar, true))
+      out_.push_back(std::move(pp->problem));
+    return inner_->place(ctx, t);
+  }
+
+ private:
+  std::unique_ptr<snowglobe::refine::SteinerStrategy> inner_;
+  std::vector<ss::Problem>& out_;
+};
+
+const std::vector<ss::Problem>& refinement_problems() {
+  static const std::vector<ss::Problem> problems = [] {
+    std::vector<ss::Problem> out;
+    std::mt19937_64 g(2026);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<double> xyz;
+    for (int c = 0; c < 8; ++c) xyz.insert(xyz.end(), {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)});
+    for (int i = 0; i < (smoke() ? 40 : 300); ++i) xyz.insert(xyz.end(), {u(g), u(g), u(g)});
+    snowglobe::core::Delaunay dt;
+    dt.insert_range(xyz);
+    snowglobe::refine::RefineParams params;
+    params.strategy = snowglobe::refine::StrategyKind::SnowGlobeDistance;
+    Recorder recorder(out);
+    snowglobe::refine::refine(dt, params, recorder);
+    return out;
+  }();
+  return problems;
+}
+
+// range(0): 0 the problems without a torus, 1 the spindle-torus ones (solved with the
+// refinement's own torus options: 600 boxes, leaves of 1% of the radius).
+void refinement_instances(benchmark::State& state) {
+  const bool torus = state.range(0) == 1;
+  std::vector<const ss::Problem*> problems;
+  for (const ss::Problem& p : refinement_problems())
+    if (p.has_torus() == torus) problems.push_back(&p);
+  if (problems.empty()) {
+    state.SkipWithError("no such instances");
+    return;
+  }
+  ss::SolverOptions options;
+  if (torus) {
+    options.torus_box_budget = 600;
+    options.torus_leaf = 1e-2;
+  }
+  std::uint64_t combos = 0, escalated = 0, solves = 0, boxes = 0;
+  double sites = 0, primitives = 0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const ss::Problem& p = *problems[i++ % problems.size()];
+    const ss::SolverResult r = ss::solve_branch_and_bound(p, options);
+    benchmark::DoNotOptimize(r.value_hi);
+    combos += r.stats.combinations;
+    escalated += r.stats.escalated;
+    boxes += r.stats.boxes;
+    sites += static_cast<double>(p.sites().size());
+    primitives += static_cast<double>(p.primitives().size());
+    ++solves;
+  }
+  const double n = static_cast<double>(solves);
+  state.counters["solves_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["instances"] = static_cast<double>(problems.size());
+  state.counters["sites"] = sites / n;
+  state.counters["primitives"] = primitives / n;
+  state.counters["boxes"] = static_cast<double>(boxes) / n;
+  state.counters["combinations"] = static_cast<double>(combos) / n;
+  state.counters["escalated_pct"] = 100.0 * static_cast<double>(escalated) / static_cast<double>(std::max<std::uint64_t>(1, combos));
+}
+
 }  // namespace
+
+BENCHMARK(refinement_instances)->ArgName("torus")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Arguments: sites, forbidden regions.
 BENCHMARK(run<ss::solve_pruned>)->Name("pruned")->Args({10, 2})->Args({30, 5})->Args({60, 20})

@@ -172,7 +172,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     }
   auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) {
     const Primitive& q = problem.primitives()[j];
-    if (in.torus[j]) {
+    if (q.kind == Primitive::Kind::Torus) {
       const V3<DI> x{DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])};
       const V3<DI> d = sub(x, in.TM[j]);
       const DI dd = sqr(d[0]) + sqr(d[1]) + sqr(d[2]);
@@ -180,7 +180,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       const Sgn sg = torus_side(sgn(E), sgn(G));
       return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
     }
-    if (in.ball[j]) {
+    if (q.kind == Primitive::Kind::Ball) {
       double mn, mx;
       distance2_range(lo, hi, q.v.data(), mn, mx);
       if (widen_down(mn) > radius2_hi[j]) return 1;
@@ -226,7 +226,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       conjunct_primitives.push_back(std::move(prims));
     }
   }
+  std::vector<std::vector<int>> primitive_conjuncts(np);  // the inverse
+  for (std::size_t c = 0; c < conjunct_primitives.size(); ++c)
+    for (int j : conjunct_primitives[c]) primitive_conjuncts[static_cast<std::size_t>(j)].push_back(static_cast<int>(c));
   std::vector<char> relevant(np, 0);  // scratch: primitives of the box's undecided conjuncts
+  std::vector<char> conjunct_mark(conjunct_nodes.size(), 0);
+  std::vector<int> newly_signed;
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
   // down to torus_leaf, and the ones left bound the optimum from above.
   const bool has_torus = problem.has_torus();
@@ -305,6 +310,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // Surfaces that still cross the box; the others get their certain sign (in a fresh
     // copy of the signs when any changed: the parent's are shared with the sibling).
     still_surfaces.clear();
+    newly_signed.clear();
     bool changed = false;
     for (std::uint32_t q = 0; q < box.n_surfaces; ++q) {
       const int j = surface_pool[box.surfaces + q];
@@ -319,35 +325,46 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           sign_pool.insert(sign_pool.end(), sign_pool.begin() + from, sign_pool.begin() + from + static_cast<std::ptrdiff_t>(np));
         }
         sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
+        newly_signed.push_back(j);
       }
     }
     // The undecided conjuncts, when a sign changed (else they stay the parent's): one
     // certainly violated excludes the box, the certainly satisfied ones drop out, and
     // the surfaces that count are those of the rest.
     if (changed) {
+      // Only the conjuncts testing a primitive whose sign just became certain can have
+      // changed from the parent's Unknown.
+      for (int j : newly_signed)
+        for (int c : primitive_conjuncts[static_cast<std::size_t>(j)]) conjunct_mark[static_cast<std::size_t>(c)] = 1;
       const int* signs = &sign_pool[box.signs];
       bool outside = false;
       still_conjuncts.clear();
       for (std::uint32_t q = 0; q < box.n_conjuncts && !outside; ++q) {
         const int c = conjunct_pool[box.conjuncts + q];
+        if (!conjunct_mark[static_cast<std::size_t>(c)]) {
+          still_conjuncts.push_back(c);
+          continue;
+        }
         const Problem::Membership m = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs);
         if (m == Problem::Membership::Outside) outside = true;
         else if (m == Problem::Membership::Unknown) still_conjuncts.push_back(c);
       }
+      for (int j : newly_signed)
+        for (int c : primitive_conjuncts[static_cast<std::size_t>(j)]) conjunct_mark[static_cast<std::size_t>(c)] = 0;
       if (outside) continue;
       if (still_conjuncts.size() != box.n_conjuncts) {
         box.conjuncts = static_cast<std::uint32_t>(conjunct_pool.size());
         box.n_conjuncts = static_cast<std::uint32_t>(still_conjuncts.size());
         conjunct_pool.insert(conjunct_pool.end(), still_conjuncts.begin(), still_conjuncts.end());
+        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
+          for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 1;
+        std::size_t kept = 0;
+        for (int j : still_surfaces)
+          if (relevant[static_cast<std::size_t>(j)]) still_surfaces[kept++] = j;
+        still_surfaces.resize(kept);
+        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
+          for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
       }
-      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
-        for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 1;
-      std::size_t kept = 0;
-      for (int j : still_surfaces)
-        if (relevant[static_cast<std::size_t>(j)]) still_surfaces[kept++] = j;
-      still_surfaces.resize(kept);
-      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
-        for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
     }
     double ub = INFINITY;
     for (std::uint32_t q = 0; q < box.n_sites; ++q) {

@@ -583,18 +583,21 @@ class Enumerator {
   }
 
   // The answer from the best combination's interval candidate, when every coordinate's
-  // enclosure spans at most kAnswerUlps ulps (typically 50-250: the enclosure of a line's
-  // sphere intersection passes through a square root); false (answer exactly) otherwise.
-  static constexpr double kAnswerUlps = 4096;
+  // enclosure is at most kAnswerWidth times the scale of the region's bounding ball
+  // (radius plus its centre's largest coordinate; typically 1e-16..1e-13 of it: the
+  // enclosure of a line's sphere intersection passes through a square root, and
+  // near-parallel planes amplify); false (answer exactly) otherwise.
+  static constexpr double kAnswerWidth = 1e-11;
   bool finish_from_intervals(SolverResult& r) const {
     const Solved<DI> s = solve_linear(din_, best_.K, best_.M, bound_, best_.signs);
     if (s.kind != Solved<DI>::Point && s.kind != Solved<DI>::Line) return false;
     const auto cands = interval_candidates(s, din_);
     if (!cands || cands->size() <= static_cast<std::size_t>(best_.branch)) return false;
     const V3<DI>& x = (*cands)[static_cast<std::size_t>(best_.branch)];
+    const double scale =
+        bound_.radius + std::max({std::fabs(bound_.centre[0]), std::fabs(bound_.centre[1]), std::fabs(bound_.centre[2])});
     for (std::size_t k = 0; k < 3; ++k) {
-      const double m = std::max(std::fabs(x[k].lo()), std::fabs(x[k].hi()));
-      if (x[k].hi() - x[k].lo() > kAnswerUlps * std::numeric_limits<double>::epsilon() * std::max(m, 1e-300)) return false;
+      if (!(x[k].hi() - x[k].lo() <= kAnswerWidth * scale)) return false;
       r.point[k] = 0.5 * x[k].lo() + 0.5 * x[k].hi();
     }
     r.point = feasible_rounding(r.point, best_.M);

@@ -3,9 +3,63 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <snowglobe/predicates/expansion.hpp>
+#include <snowglobe/predicates/range.hpp>
 #include <snowglobe/solver/number.hpp>
 
 namespace snowglobe::solver {
+
+namespace {
+
+namespace ex = predicates::expansion;
+
+// The sign of a ball's or halfspace's g at a double point through floating-point
+// expansions -- exact, with no allocation, when every input lies in the predicates'
+// admissible range (predicates/range.hpp: no product here underflows or overflows);
+// -2 otherwise (the caller evaluates in rationals). g has degree 2, so a ball's value
+// is at most 3 squares of 2-component differences plus r²: 26 components.
+int expansion_sign(const Primitive& p, const Vec3& x) {
+  for (int k = 0; k < 3; ++k)
+    if (!predicates::is_admissible(x[k]) || !predicates::is_admissible(p.v[k])) return -2;
+  if (!predicates::is_admissible(p.s)) return -2;
+  double acc[32], tmp[32], term[8];
+  int n = 0;
+  if (p.kind == Primitive::Kind::Halfspace) {  // n.x - d
+    acc[0] = -p.s;
+    n = p.s != 0 ? 1 : 0;
+    for (int k = 0; k < 3; ++k) {
+      double hi, lo;
+      ex::two_product(p.v[k], x[k], hi, lo);
+      const double t[2] = {lo, hi};
+      const int tl = hi == 0 ? 0 : (lo == 0 ? 1 : 2);  // expansions carry no zero components
+      const int m = ex::sum(n, acc, tl, lo == 0 ? t + 1 : t, tmp);
+      std::copy(tmp, tmp + m, acc);
+      n = m;
+    }
+    return predicates::to_int(ex::sign(n, acc));
+  }
+  double hi, lo;  // |x - c|² - r²
+  ex::two_product(p.s, p.s, hi, lo);
+  if (lo != 0) acc[n++] = -lo;
+  if (hi != 0) acc[n++] = -hi;
+  for (int k = 0; k < 3; ++k) {
+    double d, e;
+    ex::two_diff(x[k], p.v[k], d, e);
+    if (d == 0) continue;
+    const double de[2] = {e, d};
+    const int len = e == 0 ? 1 : 2;
+    const double* dd = e == 0 ? de + 1 : de;
+    const int a = ex::scale(len, dd, d, term), b = e == 0 ? 0 : ex::scale(len, dd, e, term + a);
+    double sq[8];
+    const int m = ex::sum(a, term, b, term + a, sq);
+    const int r = ex::sum(n, acc, m, sq, tmp);
+    std::copy(tmp, tmp + r, acc);
+    n = r;
+  }
+  return predicates::to_int(ex::sign(n, acc));
+}
+
+}  // namespace
 
 int Problem::add_site(const Vec3& p) {
   sites_.push_back(p);
@@ -47,6 +101,8 @@ bool Problem::has_torus() const noexcept {
 
 int Problem::primitive_sign(int j, const Vec3& x) const {
   const Primitive& p = primitives_.at(static_cast<std::size_t>(j));
+  if (p.kind != Primitive::Kind::Torus)
+    if (const int e = expansion_sign(p, x); e != -2) return e;
   const Rational X[3] = {to_rational(x[0]), to_rational(x[1]), to_rational(x[2])};
   auto sgn = [](const Rational& v) { return v.sign() < 0 ? -1 : (v.sign() > 0 ? 1 : 0); };
   if (p.kind == Primitive::Kind::Halfspace) {

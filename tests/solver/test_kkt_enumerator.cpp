@@ -7,6 +7,7 @@
 
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
+#include <snowglobe/solver/number.hpp>
 
 #include "support/objective.hpp"
 #include "support/random.hpp"
@@ -187,6 +188,57 @@ void expect_same(const ss::SolverResult& a, const ss::SolverResult& b, long k, c
   if (!a.tie) {
     for (std::size_t i = 0; i < 3; ++i) ASSERT_NEAR(a.point[i], b.point[i], 1e-12) << what << ", instance " << k;
   }
+}
+
+// Problem::primitive_sign decides balls and halfspaces with floating-point expansions;
+// rational arithmetic is the oracle, on points within a few ulps of the surfaces (the
+// only ones where the sign is hard), exact zeros, and coordinates of mixed magnitude.
+TEST(KktEnumerator, PrimitiveSignsAgreeWithRationals) {
+  st::Rng rng(st::test_seed(4208));
+  auto rational_sign = [](const ss::Primitive& q, const ss::Vec3& x) {
+    ss::Rational g;
+    if (q.kind == ss::Primitive::Kind::Ball) {
+      g = -ss::to_rational(q.s) * ss::to_rational(q.s);
+      for (int k = 0; k < 3; ++k) {
+        const ss::Rational d = ss::to_rational(x[k]) - ss::to_rational(q.v[k]);
+        g += d * d;
+      }
+    } else {
+      g = -ss::to_rational(q.s);
+      for (int k = 0; k < 3; ++k) g += ss::to_rational(q.v[k]) * ss::to_rational(x[k]);
+    }
+    return g.sign() < 0 ? -1 : (g.sign() > 0 ? 1 : 0);
+  };
+  long zeros = 0, total = 0;
+  const long rounds = st::scaled(4000);
+  for (long k = 0; k < rounds; ++k) {
+    ss::Problem p;
+    const double scale = std::ldexp(1.0, static_cast<int>(k % 40) - 20);
+    const ss::Vec3 c{scale * rng.uniform(-1, 1), scale * rng.uniform(-1, 1), scale * rng.uniform(-1, 1)};
+    const double r = scale * rng.uniform(0.1, 2);
+    const int ball = p.add_ball(c, r);
+    ss::Vec3 n{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const int half = p.add_halfspace(n, n[0] * c[0] + n[1] * c[1] + n[2] * c[2]);
+    // A dyadic ball with exact surface points.
+    const int dyadic = p.add_ball({0.5 * scale, 0.25 * scale, 0}, 0.75 * scale);
+    for (int s = 0; s < 8; ++s) {
+      ss::Vec3 u{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+      const double len = std::hypot(u[0], u[1], u[2]);
+      ss::Vec3 x{c[0] + r * u[0] / len, c[1] + r * u[1] / len, c[2] + r * u[2] / len};
+      for (int a = 0; a < 3; ++a)
+        for (int step = 0; step < static_cast<int>(rng.uniform(0, 3)); ++step) x[static_cast<std::size_t>(a)] = std::nextafter(x[static_cast<std::size_t>(a)], 0.0);
+      const ss::Vec3 on_plane{c[0], c[1], c[2]};
+      const ss::Vec3 on_dyadic{1.25 * scale, 0.25 * scale, 0};
+      for (const auto& [j, y] : {std::pair{ball, x}, std::pair{half, x}, std::pair{half, on_plane}, std::pair{dyadic, on_dyadic}, std::pair{dyadic, x}}) {
+        const int got = p.primitive_sign(j, y), want = rational_sign(p.primitives()[static_cast<std::size_t>(j)], y);
+        ASSERT_EQ(got, want) << "round " << k << ", primitive " << j;
+        zeros += want == 0;
+        ++total;
+      }
+    }
+  }
+  std::printf("[ signs    ] %ld exact signs, %ld of them zero\n", total, zeros);
+  EXPECT_GT(zeros, 0);
 }
 
 // Sites on a coarse lattice, the globe centred on a lattice point: bisector planes pass

@@ -67,11 +67,13 @@ struct SolverResult {
   // per coordinate to get there, left where it is when no such point is). The exact
   // optimum is rounded to nearest when the combination needed exact arithmetic; when
   // the double intervals decided it, the point is the midpoint of their enclosure of
-  // the optimum, at most 4096 ulps wide per coordinate (typically 50-250) -- otherwise,
-  // or with SolverOptions::tight_answer, the exact optimum is rebuilt and rounded.
+  // the optimum when that is at most 1e-11 of the bounding ball's scale (radius plus
+  // its centre's largest coordinate) per coordinate, typically 1e-16..1e-13 of it --
+  // otherwise, or with SolverOptions::tight_answer, the exact optimum is rebuilt and
+  // rounded.
   Vec3 point{};
   // Certified enclosure of the optimal value of F: a few ulps wide when exact, the
-  // double intervals' width otherwise (relative 1e-14 typically).
+  // double intervals' width otherwise (relative 1e-15..1e-12 typically).
   double value_lo = 0, value_hi = 0;
   std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
