@@ -47,10 +47,20 @@ SNOWGLOBE_HOT_INLINE double next_up(double x) noexcept {
   return std::bit_cast<double>(bits);
 }
 SNOWGLOBE_HOT_INLINE double next_down(double x) noexcept { return -next_up(-x); }
+// Outward bounds of a round-to-nearest result x, branch-free and cheaper than the bit
+// steps above: the true value is within ulp(x)/2 <= 2^-53 |x| of a normal x, so x plus
+// 2^-52 |x| (exact scaling; its sum rounds to at least the next double) bounds it;
+// the smallest subnormal covers zero and subnormal results. At most 2 ulps wide.
+SNOWGLOBE_HOT_INLINE double bound_up(double x) noexcept {
+  return (x + std::fabs(x) * std::numeric_limits<double>::epsilon()) + std::numeric_limits<double>::denorm_min();
+}
+SNOWGLOBE_HOT_INLINE double bound_down(double x) noexcept {
+  return (x - std::fabs(x) * std::numeric_limits<double>::epsilon()) - std::numeric_limits<double>::denorm_min();
+}
 }  // namespace detail
 
-// [lo, hi] over doubles with outward rounding (each result widened by one ulp, which is
-// sound under round-to-nearest without changing the rounding mode). Finite inputs.
+// [lo, hi] over doubles with outward rounding (each result widened by detail::bound_up /
+// bound_down, sound under round-to-nearest without changing the rounding mode). Finite inputs.
 class DoubleInterval {
  public:
   DoubleInterval() = default;
@@ -63,34 +73,34 @@ class DoubleInterval {
   bool contains(double x) const noexcept { return lo_ <= x && x <= hi_; }
 
   SNOWGLOBE_HOT_INLINE friend DoubleInterval operator+(DoubleInterval a, DoubleInterval b) noexcept {
-    return {detail::next_down(a.lo_ + b.lo_), detail::next_up(a.hi_ + b.hi_)};
+    return {detail::bound_down(a.lo_ + b.lo_), detail::bound_up(a.hi_ + b.hi_)};
   }
   SNOWGLOBE_HOT_INLINE friend DoubleInterval operator-(DoubleInterval a, DoubleInterval b) noexcept {
-    return {detail::next_down(a.lo_ - b.hi_), detail::next_up(a.hi_ - b.lo_)};
+    return {detail::bound_down(a.lo_ - b.hi_), detail::bound_up(a.hi_ - b.lo_)};
   }
   SNOWGLOBE_HOT_INLINE friend DoubleInterval operator*(DoubleInterval a, DoubleInterval b) noexcept {
     const double p0 = a.lo_ * b.lo_, p1 = a.lo_ * b.hi_, p2 = a.hi_ * b.lo_, p3 = a.hi_ * b.hi_;
     const double lo = std::min(std::min(p0, p1), std::min(p2, p3));
     const double hi = std::max(std::max(p0, p1), std::max(p2, p3));
-    return {detail::next_down(lo), detail::next_up(hi)};
+    return {detail::bound_down(lo), detail::bound_up(hi)};
   }
   // Precondition: b does not contain 0 (b.certain_sign() != 0).
   SNOWGLOBE_HOT_INLINE friend DoubleInterval operator/(DoubleInterval a, DoubleInterval b) noexcept {
     const double p0 = a.lo_ / b.lo_, p1 = a.lo_ / b.hi_, p2 = a.hi_ / b.lo_, p3 = a.hi_ / b.hi_;
     const double lo = std::min(std::min(p0, p1), std::min(p2, p3));
     const double hi = std::max(std::max(p0, p1), std::max(p2, p3));
-    return {detail::next_down(lo), detail::next_up(hi)};
+    return {detail::bound_down(lo), detail::bound_up(hi)};
   }
   SNOWGLOBE_HOT_INLINE friend DoubleInterval operator-(DoubleInterval a) noexcept { return {-a.hi_, -a.lo_}; }
   SNOWGLOBE_HOT_INLINE friend DoubleInterval sqr(DoubleInterval a) noexcept {
     const double l = std::fabs(a.lo_), h = std::fabs(a.hi_);
     const double mx = std::max(l, h), mn = a.contains(0.0) ? 0.0 : std::min(l, h);
-    return {mn == 0.0 ? 0.0 : detail::next_down(mn * mn), detail::next_up(mx * mx)};
+    return {mn == 0.0 ? 0.0 : detail::bound_down(mn * mn), detail::bound_up(mx * mx)};
   }
   // Square root of the nonnegative part; precondition hi >= 0.
   SNOWGLOBE_HOT_INLINE friend DoubleInterval sqrt(DoubleInterval a) noexcept {
     const double l = std::max(a.lo_, 0.0);
-    return {l == 0.0 ? 0.0 : std::max(0.0, detail::next_down(std::sqrt(l))), detail::next_up(std::sqrt(std::max(a.hi_, 0.0)))};
+    return {l == 0.0 ? 0.0 : std::max(0.0, detail::bound_down(std::sqrt(l))), detail::bound_up(std::sqrt(std::max(a.hi_, 0.0)))};
   }
 
  private:
