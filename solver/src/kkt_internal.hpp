@@ -775,6 +775,18 @@ class Enumerator {
     for (std::size_t k = 0; k < 3; ++k) out.x[k] = MpfrInterval(e.X[k], prec) + MpfrInterval(e.Y[k], prec) * sd;
     return out;
   }
+  // The current exact candidate in MPFR at each precision, built once per candidate
+  // (exact_combination starts each candidate with ++mpfr_generation_).
+  const MpfrPoint& cached_point(const Exact& e, std::size_t level) const {
+    if (mpfr_cache_generation_[level] != mpfr_generation_ || !mpfr_cache_[level]) {
+      mpfr_cache_[level] = mpfr_point(e, kPrecisions[level]);
+      mpfr_cache_generation_[level] = mpfr_generation_;
+    }
+    return *mpfr_cache_[level];
+  }
+  mutable std::uint64_t mpfr_generation_ = 0;
+  mutable std::uint64_t mpfr_cache_generation_[2] = {~0ull, ~0ull};
+  mutable std::optional<MpfrPoint> mpfr_cache_[2];
   void note_precision(mpfr_prec_t prec) const {
     ++stats.decided_in_mpfr;
     stats.max_precision_bits = std::max<std::uint32_t>(stats.max_precision_bits, static_cast<std::uint32_t>(prec));
@@ -785,11 +797,14 @@ class Enumerator {
     return sg;
   }
   int primitive_sign_mpfr(const Exact& e, std::size_t j) const {
-    const Inputs<Rational>& q = qprim(j);
-    for (mpfr_prec_t prec : kPrecisions) {
-      const MpfrPoint xm = mpfr_point(e, prec);
-      auto mi = [&](const Rational& r) { return MpfrInterval(r, prec); };
-      if (q.torus[j]) {
+    const Primitive& p = pr_.primitives()[j];
+    for (std::size_t level = 0; level < 2; ++level) {
+      const mpfr_prec_t prec = kPrecisions[level];
+      const MpfrPoint& xm = cached_point(e, level);
+      auto md = [&](double v) { return MpfrInterval(v, prec); };
+      if (p.kind == Primitive::Kind::Torus) {
+        const Inputs<Rational>& q = qprim(j);
+        auto mi = [&](const Rational& r) { return MpfrInterval(r, prec); };
         MpfrInterval dd = mi(0), dw = mi(0);
         for (std::size_t k = 0; k < 3; ++k) {
           const MpfrInterval d = xm.x[k] - mi(q.TM[j][k]);
@@ -806,28 +821,36 @@ class Enumerator {
         }
         continue;
       }
-      MpfrInterval g = mi(q.ball[j] ? Rational(q.Cterm[j] - dot(q.C[j], q.C[j])) : Rational(-q.Cterm[j]));
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (q.ball[j]) {
-          const MpfrInterval d = xm.x[k] - mi(q.C[j][k]);
+      // The primitive's data are doubles: exact in MPFR without rationals.
+      if (p.kind == Primitive::Kind::Ball) {
+        const MpfrInterval r = md(p.s);
+        MpfrInterval g = MpfrInterval(prec) - r * r;
+        for (std::size_t k = 0; k < 3; ++k) {
+          const MpfrInterval d = xm.x[k] - md(p.v[k]);
           g = g + d * d;
-        } else {
-          g = g + mi(q.C[j][k]) * xm.x[k];
         }
+        if (const int sg = decided(g, prec); sg != 0) return sg;
+      } else {
+        MpfrInterval g = MpfrInterval(prec) - md(p.s);
+        for (std::size_t k = 0; k < 3; ++k) g = g + md(p.v[k]) * xm.x[k];
+        if (const int sg = decided(g, prec); sg != 0) return sg;
       }
-      if (const int sg = decided(g, prec); sg != 0) return sg;
     }
     return 0;
   }
   // The sign of |x - p_i|² - |x - p_k0|² at the exact point, in MPFR; 0 when undecided.
   int site_difference_mpfr(const Exact& e, std::size_t i, std::size_t k0) const {
-    qobj(k0);
-    const Inputs<Rational>& q = qobj(i);
-    for (mpfr_prec_t prec : kPrecisions) {
-      const MpfrPoint xm = mpfr_point(e, prec);
-      // 2 (p0 - p_i).x + |p_i|² - |p0|², linear in x.
-      MpfrInterval g(q.P2[i] - q.P2[k0], prec);
-      for (std::size_t k = 0; k < 3; ++k) g = g + MpfrInterval(2 * (q.P[k0][k] - q.P[i][k]), prec) * xm.x[k];
+    const Vec3& pi = pr_.sites()[i];
+    const Vec3& p0 = pr_.sites()[k0];
+    for (std::size_t level = 0; level < 2; ++level) {
+      const mpfr_prec_t prec = kPrecisions[level];
+      const MpfrPoint& xm = cached_point(e, level);
+      // 2 (p0 - p_i).x + |p_i|² - |p0|², linear in x; the sites are doubles.
+      MpfrInterval g(prec);
+      for (std::size_t k = 0; k < 3; ++k) {
+        const MpfrInterval a(pi[k], prec), b(p0[k], prec);
+        g = g + MpfrInterval(2.0, prec) * (b - a) * xm.x[k] + (a * a - b * b);
+      }
       if (const int sg = decided(g, prec); sg != 0) return sg;
     }
     return 0;
@@ -992,6 +1015,7 @@ class Enumerator {
     const std::vector<Exact> cands = exact_candidates(s, qin());
     for (std::size_t b = 0; b < cands.size(); ++b) {
       ++stats.candidates;
+      ++mpfr_generation_;
       const Exact& x = cands[b];
       // The exact candidate enclosed in double intervals: every sign those decide needs no
       // rational arithmetic (most of them: the combination escalated for one hard sign).

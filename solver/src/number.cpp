@@ -46,6 +46,12 @@ MpfrInterval::MpfrInterval(const Rational& x, mpfr_prec_t precision) {
   mpfr_set_q(lo_, x.backend().data(), MPFR_RNDD);
   mpfr_set_q(hi_, x.backend().data(), MPFR_RNDU);
 }
+MpfrInterval::MpfrInterval(double x, mpfr_prec_t precision) {
+  mpfr_init2(lo_, precision);
+  mpfr_init2(hi_, precision);
+  mpfr_set_d(lo_, x, MPFR_RNDD);
+  mpfr_set_d(hi_, x, MPFR_RNDU);
+}
 MpfrInterval::MpfrInterval(const MpfrInterval& o) {
   mpfr_init2(lo_, mpfr_get_prec(o.lo_));
   mpfr_init2(hi_, mpfr_get_prec(o.hi_));

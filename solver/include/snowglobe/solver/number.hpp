@@ -112,6 +112,7 @@ class MpfrInterval {
  public:
   explicit MpfrInterval(mpfr_prec_t precision = 128);
   MpfrInterval(const Rational& x, mpfr_prec_t precision);
+  MpfrInterval(double x, mpfr_prec_t precision);  // exact from 53 bits on
   MpfrInterval(const MpfrInterval& other);
   MpfrInterval& operator=(const MpfrInterval& other);
   ~MpfrInterval();
