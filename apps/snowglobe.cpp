@@ -29,13 +29,15 @@ constexpr const char* kUsage =
     "      vertices of an .off surface).\n"
     "      Prints vertex and tet counts and the time spent; -o writes PREFIX.node and\n"
     "      PREFIX.ele (TetGen format, 1-based); --check runs the exact validity checker.\n"
-    "  solve PROBLEM [--pruned | --brute-force] [--exact]\n"
+    "  solve PROBLEM [--pruned | --brute-force] [--exact] [--tight]\n"
     "      Certified Steiner-point optimisation: maximise the minimum distance to the\n"
     "      sites (or weighted planes) over the region of a problem file (format:\n"
     "      solver/include/snowglobe/solver/problem_io.hpp) by branch and bound (or the\n"
     "      pruned or brute-force enumeration). Prints the optimum, an\n"
     "      enclosure of its value, the active set and the statistics; exit status 4\n"
-    "      when the region is empty or unbounded.\n"
+    "      when the region is empty or unbounded. --exact skips the double-interval\n"
+    "      filter; --tight rebuilds the optimum exactly (point rounded to nearest, value\n"
+    "      enclosure a few ulps wide) instead of answering from the intervals.\n"
     "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--gamma G | --delta D] [--max-volume V]\n"
     "       [--max-steiner N] [--no-torus] [--seed N] [--log FILE] [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
@@ -116,6 +118,7 @@ int run_solve(const std::vector<std::string>& args) {
     if (a == "--brute-force") brute = true;
     else if (a == "--pruned") pruned = true;
     else if (a == "--exact") options.exact_only = true;
+    else if (a == "--tight") options.tight_answer = true;
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "'");
     else if (input.empty()) input = a;
     else throw UsageError("unexpected argument '" + a + "'");

@@ -36,6 +36,9 @@ add_test(NAME cli.delaunay COMMAND snowglobe_cli delaunay ${PROJECT_SOURCE_DIR}/
 set_tests_properties(cli.delaunay PROPERTIES PASS_REGULAR_EXPRESSION "check       valid" LABELS cli)
 add_test(NAME cli.solve COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/snow_globe.txt)
 set_tests_properties(cli.solve PROPERTIES PASS_REGULAR_EXPRESSION "status      optimal" LABELS cli)
+# --tight: the exact rebuild's enclosure agrees to 15 digits.
+add_test(NAME cli.solve_tight COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/snow_globe.txt --tight)
+set_tests_properties(cli.solve_tight PROPERTIES PASS_REGULAR_EXPRESSION "value       \\[0\\.82296936901024[0-9]*, 0\\.82296936901024" LABELS cli)
 add_test(NAME cli.solve_bad_input COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/bad.txt)
 set_tests_properties(cli.solve_bad_input PROPERTIES WILL_FAIL TRUE LABELS cli)
 add_test(NAME cli.delaunay_missing_file COMMAND snowglobe_cli delaunay /nonexistent.xyz)
