@@ -656,18 +656,26 @@ class Enumerator {
     }
     return Sgn::Pos;
   }
+  // The sign of primitive j's g over the double-interval point x (Unknown when the
+  // intervals cannot tell).
+  Sgn interval_sign(std::size_t j, const V3<DI>& x) const {
+    if (din_.torus[j]) return torus_sign(din_, j, x);
+    if (din_.ball[j]) return sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]));
+    return sgn(dot(din_.C[j], x) - din_.Cterm[j]);
+  }
   // Whether the double point x lies in closure(S): intervals first, exact for the
   // primitives they cannot decide.
-  bool feasible_point(const Vec3& x) const {
+  bool feasible_point(const Vec3& x) const { return pr_.contains(point_signs(x, {})); }
+  // Every primitive's exact sign at the double point x, 0 for those listed in on.
+  std::vector<int> point_signs(const Vec3& x, const std::vector<int>& on) const {
     const V3<DI> xi{DI(x[0]), DI(x[1]), DI(x[2])};
     std::vector<int> sg(din_.C.size());
     for (std::size_t j = 0; j < din_.C.size(); ++j) {
-      const Sgn s = din_.torus[j] ? torus_sign(din_, j, xi)
-                    : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
-                                   : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
+      if (std::find(on.begin(), on.end(), static_cast<int>(j)) != on.end()) continue;
+      const Sgn s = interval_sign(j, xi);
       sg[j] = (s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(static_cast<int>(j), x);
     }
-    return pr_.contains(sg);
+    return sg;
   }
   // The optimum rounded to doubles may fall just outside the region (it usually lies on
   // its active surfaces M): first a walk off those surfaces to their feasible sides,
@@ -706,15 +714,7 @@ class Enumerator {
   // there (the side with which the formula holds, the other signs as at x); torus
   // surfaces, and surfaces with the region on both sides, contribute nothing.
   V3<double> inward_direction(const Vec3& x, const std::vector<int>& M) const {
-    std::vector<int> sg(din_.C.size());
-    const V3<DI> xi{DI(x[0]), DI(x[1]), DI(x[2])};
-    for (std::size_t j = 0; j < din_.C.size(); ++j) {
-      if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // 0: on it
-      const Sgn s = din_.torus[j] ? torus_sign(din_, j, xi)
-                    : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
-                                   : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
-      sg[j] = (s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(static_cast<int>(j), x);
-    }
+    std::vector<int> sg = point_signs(x, M);
     V3<double> d{0, 0, 0};
     for (int j : M) {
       const auto J = static_cast<std::size_t>(j);
@@ -951,9 +951,7 @@ class Enumerator {
       signs_.assign(din_.C.size(), 0);
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
-        const Sgn sg = din_.torus[j] ? torus_sign(din_, j, x)
-                       : din_.ball[j] ? sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
-                                      : sgn(dot(din_.C[j], x) - din_.Cterm[j]);
+        const Sgn sg = interval_sign(j, x);
         if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
         signs_[j] = as_int(sg);
       }
@@ -992,9 +990,7 @@ class Enumerator {
     for (int jj : *local_->surfaces) {
       if (std::find(M.begin(), M.end(), jj) != M.end()) continue;  // on it: either side
       const auto j = static_cast<std::size_t>(jj);
-      const Sgn sg = din_.torus[j] ? torus_sign(din_, j, x)
-                     : din_.ball[j] ? sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
-                                    : sgn(dot(din_.C[j], x) - din_.Cterm[j]);
+      const Sgn sg = interval_sign(j, x);
       if (sg == Sgn::Unknown || sg == Sgn::Zero) return Sgn::Unknown;
       signs_[j] = as_int(sg);
     }
@@ -1027,9 +1023,7 @@ class Enumerator {
       std::vector<int> primitive_signs(din_.C.size());
       for (std::size_t j = 0; j < din_.C.size(); ++j) {
         if (std::find(M.begin(), M.end(), static_cast<int>(j)) == M.end()) {
-          const Sgn sg = din_.torus[j] ? torus_sign(din_, j, xi)
-                         : din_.ball[j] ? sgn(dot(sub(xi, din_.C[j]), sub(xi, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]))
-                                        : sgn(dot(din_.C[j], xi) - din_.Cterm[j]);
+          const Sgn sg = interval_sign(j, xi);
           if (sg == Sgn::Pos || sg == Sgn::Neg) {
             primitive_signs[j] = as_int(sg);
             continue;
