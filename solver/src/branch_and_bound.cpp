@@ -260,7 +260,19 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   };
   std::vector<int> K, M;
   std::vector<int> site_pool, surface_pool, sign_pool, conjunct_pool;
+  // The sites' coordinates beside their indices in the site pool (for weighted planes:
+  // unused zeros), so the per-box distance ranges run over contiguous arrays.
+  std::vector<double> site_x, site_y, site_z;
   site_pool.reserve(64 * n);
+  auto append_sites = [&](const std::vector<int>& list) {
+    for (int i : list) {
+      site_pool.push_back(i);
+      const Vec3 p = planes ? Vec3{0, 0, 0} : problem.sites()[static_cast<std::size_t>(i)];
+      site_x.push_back(p[0]);
+      site_y.push_back(p[1]);
+      site_z.push_back(p[2]);
+    }
+  };
   surface_pool.reserve(64 * np);
   sign_pool.reserve(64 * np);
   // A binary heap of (upper bound, index) into the stored boxes: sifting moves 16 bytes
@@ -292,14 +304,16 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
              0, static_cast<std::uint32_t>(n), 0, static_cast<std::uint32_t>(np), 0,
              0, static_cast<std::uint32_t>(conjunct_nodes.size())};
     for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) conjunct_pool.push_back(static_cast<int>(c));
-    for (std::size_t i = 0; i < n; ++i) site_pool.push_back(static_cast<int>(i));
+    std::vector<int> all(n);
+    for (std::size_t i = 0; i < n; ++i) all[i] = static_cast<int>(i);
+    append_sites(all);
     for (std::size_t j = 0; j < np; ++j) surface_pool.push_back(static_cast<int>(j));
     sign_pool.assign(np, 0);
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
   std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre(np);
-  std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box
+  std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box, by position
   while (!queue.empty()) {
     std::pop_heap(queue.begin(), queue.end());
     Box box = boxes[queue.back().box];
@@ -367,32 +381,51 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
     }
     double ub = INFINITY;
-    for (std::uint32_t q = 0; q < box.n_sites; ++q) {
-      const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
-      objective_range(i, box.lo, box.hi, range_lo[i], range_hi[i]);
-      ub = std::min(ub, range_hi[i]);
+    const std::uint32_t ns = box.n_sites;
+    const int* box_sites = site_pool.data() + box.sites;
+    if (planes) {
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        objective_range(static_cast<std::size_t>(box_sites[q]), box.lo, box.hi, range_lo[q], range_hi[q]);
+        ub = std::min(ub, range_hi[q]);
+      }
+    } else {
+      // distance2_range over contiguous coordinates, branch-free (a > 0 implies b > 0).
+      const double* X = site_x.data() + box.sites;
+      const double* Y = site_y.data() + box.sites;
+      const double* Z = site_z.data() + box.sites;
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        const double ax = box.lo[0] - X[q], bx = box.hi[0] - X[q];
+        const double ay = box.lo[1] - Y[q], by = box.hi[1] - Y[q];
+        const double az = box.lo[2] - Z[q], bz = box.hi[2] - Z[q];
+        const double ax2 = ax * ax, bx2 = bx * bx, ay2 = ay * ay, by2 = by * by, az2 = az * az, bz2 = bz * bz;
+        const double mx = std::max(ax2, bx2) + std::max(ay2, by2) + std::max(az2, bz2);
+        const double mn = ((ax > 0 ? ax2 : 0.0) + (bx < 0 ? bx2 : 0.0)) + ((ay > 0 ? ay2 : 0.0) + (by < 0 ? by2 : 0.0)) +
+                          ((az > 0 ? az2 : 0.0) + (bz < 0 ? bz2 : 0.0));
+        range_lo[q] = std::max(0.0, widen_down(mn));
+        range_hi[q] = widen_up(mx);
+      }
+      for (std::uint32_t q = 0; q < ns; ++q) ub = std::min(ub, range_hi[q]);
     }
-    if (!planes && box.n_sites >= 2) {
+    if (!planes && ns >= 2) {
       // The nearer of the two sites with the smallest single-site bounds bounds F too,
       // and much more tightly where their cells meet (half the boxes, or fewer).
-      std::size_t i1 = n, i2 = n;
-      for (std::uint32_t q = 0; q < box.n_sites; ++q) {
-        const auto i = static_cast<std::size_t>(site_pool[box.sites + q]);
-        if (i1 == n || range_hi[i] < range_hi[i1]) {
-          i2 = i1;
-          i1 = i;
-        } else if (i2 == n || range_hi[i] < range_hi[i2]) {
-          i2 = i;
+      std::uint32_t q1 = ns, q2 = ns;
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        if (q1 == ns || range_hi[q] < range_hi[q1]) {
+          q2 = q1;
+          q1 = q;
+        } else if (q2 == ns || range_hi[q] < range_hi[q2]) {
+          q2 = q;
         }
       }
-      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, problem.sites()[i1].data(), problem.sites()[i2].data()));
+      const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
+      const double p2[3] = {site_x[box.sites + q2], site_y[box.sites + q2], site_z[box.sites + q2]};
+      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2));
     }
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     still_sites.clear();
-    for (std::uint32_t q = 0; q < box.n_sites; ++q) {
-      const int i = site_pool[box.sites + q];
-      if (range_lo[static_cast<std::size_t>(i)] <= ub) still_sites.push_back(i);
-    }
+    for (std::uint32_t q = 0; q < ns; ++q)
+      if (range_lo[q] <= ub) still_sites.push_back(box_sites[q]);
     // The centre, if certainly feasible, bounds the optimum from below.
     {
       const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
@@ -462,7 +495,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     if (still_sites.size() != box.n_sites) {
       box.sites = static_cast<std::uint32_t>(site_pool.size());
       box.n_sites = static_cast<std::uint32_t>(still_sites.size());
-      site_pool.insert(site_pool.end(), still_sites.begin(), still_sites.end());
+      append_sites(still_sites);
     }
     if (still_surfaces.size() != box.n_surfaces) {
       box.surfaces = static_cast<std::uint32_t>(surface_pool.size());
