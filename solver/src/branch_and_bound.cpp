@@ -71,18 +71,26 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
     best = std::max(best, std::min(dp[c], dq[c]));
   }
   best = widen_up(best);
+  // The certain side of the bisector at each corner (0: within rounding of it).
+  double g[8], e[8];
+  int side[8];
+  bool one_side = true;
+  for (int c = 0; c < 8; ++c) {
+    g[c] = dp[c] - dq[c];
+    e[c] = 8 * u * (dp[c] + dq[c]) + kAbs;
+    side[c] = g[c] > e[c] ? 1 : (g[c] < -e[c] ? -1 : 0);
+    one_side &= side[c] != 0 && side[c] == side[0];
+  }
+  if (one_side) return best;  // the bisector misses the box: the corners decide
   for (int c = 0; c < 8; ++c)
     for (int k = 0; k < 3; ++k) {
       const int o = c | (1 << k);
-      if (o == c) continue;
-      const double g0 = dp[c] - dq[c], g1 = dp[o] - dq[o];
-      const double e0 = 8 * u * (dp[c] + dq[c]) + kAbs, e1 = 8 * u * (dp[o] + dq[o]) + kAbs;
-      const bool certain = (g0 > e0 && g1 < -e1) || (g0 < -e0 && g1 > e1);
-      if (!certain) {
-        if ((g0 > e0 && g1 > e1) || (g0 < -e0 && g1 < -e1)) continue;  // no crossing
+      if (o == c || (side[c] != 0 && side[c] == side[o])) continue;  // no crossing
+      if (side[c] == 0 || side[o] == 0) {
         best = std::max(best, widen_up(std::max({dp[c], dq[c], dp[o], dq[o]})));
         continue;
       }
+      const double g0 = g[c], g1 = g[o], e0 = e[c], e1 = e[o];
       const double t = g0 / (g0 - g1);
       const double dt = (e0 + e1) / (std::fabs(g0 - g1) - e0 - e1) + 4 * u;  // > 0: |g0|, |g1| exceed e0, e1
       const double len = hi[k] - lo[k];
@@ -142,10 +150,10 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   const auto start = std::chrono::steady_clock::now();
   const int bound = bounding_ball(problem, problem.root());
   if (objective_count(problem) == 0 || bound < 0) return trivial(problem);
-  const Inputs<DI> in = make_inputs<DI>(problem);
+  Enumerator e(problem, options, bound);
+  const Inputs<DI>& in = e.inputs();
   const std::size_t n = objective_count(problem), np = problem.primitives().size();
   const Primitive& bb = problem.primitives()[static_cast<std::size_t>(bound)];
-  Enumerator e(problem, options, bound);
 
   // Score bounds over a box: sites t² = |x - p|² in plain doubles; weighted planes
   // t = |w n.x - w d| through the DoubleInterval inputs (w n and w d are rounded

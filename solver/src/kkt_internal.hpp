@@ -458,9 +458,15 @@ inline std::vector<Exact> exact_candidates(const Solved<Rational>& s, const Inpu
   return {e, f};  // s = (-B + sqrt D) / 2A first, as in interval_candidates
 }
 
-// Interval candidates, same order as exact_candidates; nullopt when unknown.
-inline std::optional<std::vector<V3<DI>>> interval_candidates(const Solved<DI>& s, const Inputs<DI>& in) {
-  if (s.kind == Solved<DI>::Point) return std::vector<V3<DI>>{s.x0};
+// Interval candidates, same order as exact_candidates; nullopt when unknown. At most two
+// (a line meets a sphere twice), held inline: every combination computes them.
+using IntervalCandidates = Small<V3<DI>, 2>;
+inline std::optional<IntervalCandidates> interval_candidates(const Solved<DI>& s, const Inputs<DI>& in) {
+  IntervalCandidates out;
+  if (s.kind == Solved<DI>::Point) {
+    out.push_back(s.x0);
+    return out;
+  }
   const auto Q = static_cast<std::size_t>(s.quadric);
   const V3<DI> w = sub(s.x0, in.C[Q]);
   const DI r2 = dot(in.C[Q], in.C[Q]) - in.Cterm[Q];
@@ -468,10 +474,9 @@ inline std::optional<std::vector<V3<DI>>> interval_candidates(const Solved<DI>& 
   const DI D = B * B - DI(4.0) * A * Cc;
   const Sgn sd = sgn(D), sa = sgn(A);
   if (sa != Sgn::Pos) return std::nullopt;
-  if (sd == Sgn::Neg) return std::vector<V3<DI>>{};
+  if (sd == Sgn::Neg) return out;
   if (sd != Sgn::Pos) return std::nullopt;
   const DI root = sqrt(D), den = DI(2.0) * A;
-  std::vector<V3<DI>> out;
   for (const DI& sroot : {root, -root}) {
     const DI t = (-B + sroot) / den;
     out.push_back({s.x0[0] + t * s.d[0], s.x0[1] + t * s.d[1], s.x0[2] + t * s.d[2]});
@@ -554,6 +559,8 @@ class Enumerator {
     const std::vector<int>* conjuncts;  // formula nodes of the undecided conjuncts
   };
   void set_local(const LocalBox* box) { local_ = box; }
+  // The problem's inputs in double intervals (shared with branch and bound's box bounds).
+  const Inputs<DI>& inputs() const { return din_; }
 
  private:
   void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
@@ -931,7 +938,7 @@ class Enumerator {
       int branch;
       DI score;
     };
-    std::vector<Decided> keep;
+    Small<Decided, 2> keep;
     for (std::size_t b = 0; b < cands->size(); ++b) {
       const V3<DI>& x = (*cands)[b];
       // A candidate certainly below the incumbent can be neither the optimum nor a tie,
