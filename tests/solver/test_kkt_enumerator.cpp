@@ -213,7 +213,10 @@ TEST(KktEnumerator, PrimitiveSignsAgreeWithRationals) {
   const long rounds = st::scaled(4000);
   for (long k = 0; k < rounds; ++k) {
     ss::Problem p;
-    const double scale = std::ldexp(1.0, static_cast<int>(k % 40) - 20);
+    // Mostly inside the expansions' admissible range; every 10th round far outside it
+    // (2^-150 or 2^200: the rational fallback).
+    const int e = k % 10 == 9 ? (k % 20 == 9 ? -150 : 200) : static_cast<int>(k % 40) - 20;
+    const double scale = std::ldexp(1.0, e);
     const ss::Vec3 c{scale * rng.uniform(-1, 1), scale * rng.uniform(-1, 1), scale * rng.uniform(-1, 1)};
     const double r = scale * rng.uniform(0.1, 2);
     const int ball = p.add_ball(c, r);
