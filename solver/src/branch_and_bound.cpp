@@ -414,7 +414,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
       for (std::uint32_t q = 0; q < ns; ++q) ub = std::min(ub, range_hi[q]);
     }
-    if (!planes && ns >= 2) {
+    if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
       // The nearer of the two sites with the smallest single-site bounds bounds F too,
       // and much more tightly where their cells meet (half the boxes, or fewer).
       std::uint32_t q1 = ns, q2 = ns;
