@@ -520,6 +520,7 @@ class Enumerator {
     r.tie = best_.tie;
     // An optimum the double intervals decided is answered from them when they are tight
     // (a few ulps): rebuilding it exactly would cost more than the whole solve.
+    // (An exact optimum already built -- for an exact comparison -- costs nothing more.)
     if (!opt_.tight_answer && !best_.exact && finish_from_intervals(r)) return r;
     const Exact& e = best_exact();
     const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
@@ -596,11 +597,8 @@ class Enumerator {
   // near-parallel planes amplify); false (answer exactly) otherwise.
   static constexpr double kAnswerWidth = 1e-11;
   bool finish_from_intervals(SolverResult& r) const {
-    const Solved<DI> s = solve_linear(din_, best_.K, best_.M, bound_, best_.signs);
-    if (s.kind != Solved<DI>::Point && s.kind != Solved<DI>::Line) return false;
-    const auto cands = interval_candidates(s, din_);
-    if (!cands || cands->size() <= static_cast<std::size_t>(best_.branch)) return false;
-    const V3<DI>& x = (*cands)[static_cast<std::size_t>(best_.branch)];
+    if (!best_.point) return false;
+    const V3<DI>& x = *best_.point;
     const double scale =
         bound_.radius + std::max({std::fabs(bound_.centre[0]), std::fabs(bound_.centre[1]), std::fabs(bound_.centre[2])});
     for (std::size_t k = 0; k < 3; ++k) {
@@ -919,6 +917,7 @@ class Enumerator {
     int branch = 0;
     DI score;
     std::optional<Exact> exact;
+    std::optional<V3<DI>> point;  // the interval candidate, when the intervals decided it
     bool tie = false;
     int completion = -1;  // solve_linear's completion for a rank-deficient active set
   };
@@ -937,6 +936,7 @@ class Enumerator {
     struct Decided {
       int branch;
       DI score;
+      V3<DI> x;
     };
     Small<Decided, 2> keep;
     for (std::size_t b = 0; b < cands->size(); ++b) {
@@ -948,7 +948,7 @@ class Enumerator {
       if (local_ && !din_.planes && inside(x, *local_)) {
         const Sgn keep_it = local_decision(x, K, M, score);
         if (keep_it == Sgn::Unknown) return false;
-        if (keep_it == Sgn::Pos) keep.push_back({static_cast<int>(b), score});
+        if (keep_it == Sgn::Pos) keep.push_back({static_cast<int>(b), score, x});
         continue;
       }
       // Minimality next: most candidates are nearer some other function, a cheap rejection.
@@ -962,7 +962,7 @@ class Enumerator {
         if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
         signs_[j] = as_int(sg);
       }
-      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), score});
+      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), score, x});
     }
     auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
     for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
@@ -973,7 +973,10 @@ class Enumerator {
     stats.candidates += cands->size();
     for (const Decided& d : keep) {
       ++stats.feasible;
-      if (!best_.found || d.score.lo() > best_.score.hi()) set_best(K, M, signs, d.branch, d.score, std::nullopt);
+      if (!best_.found || d.score.lo() > best_.score.hi()) {
+        set_best(K, M, signs, d.branch, d.score, std::nullopt);
+        best_.point = d.x;
+      }
     }
     return true;
   }
@@ -1095,6 +1098,7 @@ class Enumerator {
     best_.branch = branch;
     best_.score = score;
     best_.exact = std::move(e);
+    best_.point.reset();
     best_.tie = false;
   }
 
