@@ -32,6 +32,9 @@ struct Box {
 // 1e-15 (> 8u) and an absolute one for underflow make the bounds sound without the
 // per-operation outward rounding of DoubleInterval.
 constexpr double kRel = 1e-15, kAbs = 1e-300;
+// Surface-free boxes with up to this many sites are leaves (4: 1 combination, 5: 5;
+// 4 and 6 measured slightly slower).
+constexpr std::size_t kInteriorLeafSites = 5;
 inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
 inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
 
@@ -101,6 +104,56 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
       best = std::max(best, widen_up(v + 2 * (std::sqrt(v) + dx) * dx * (1 + 8 * u)));
     }
   return best;
+}
+
+// Shrinks the box [lo, hi] to a box that still holds its intersection with the ball
+// |x - c|² <= r2 (r2 an upper bound on the squared radius): along each axis, the ball's
+// chord at the box's nearest point in the other two. False when the intersection is
+// empty. Every rounded quantity is pushed outward, so no point of box and ball is lost.
+bool contract_to_ball(double* lo, double* hi, const double* c, double r2) {
+  for (int k = 0; k < 3; ++k) {
+    double d2 = 0;
+    for (int j = 0; j < 3; ++j) {
+      if (j == k) continue;
+      const double a = lo[j] - c[j], b = c[j] - hi[j];
+      if (a > 0) d2 += a * a;
+      else if (b > 0) d2 += b * b;
+    }
+    const double s2 = widen_up(r2 - widen_down(d2));
+    if (s2 < 0) return false;
+    const double h = widen_up(std::sqrt(s2));
+    const double from = widen_down(c[k] - h), to = widen_up(c[k] + h);
+    if (from > lo[k]) lo[k] = from;
+    if (to < hi[k]) hi[k] = to;
+    if (lo[k] > hi[k]) return false;
+  }
+  return true;
+}
+
+// The same for the halfspace n.x <= d: along each axis k with n_k != 0, the bound the
+// other axes' smallest n_j x_j leave to x_k (errors of the sum and the division widened).
+bool contract_to_halfspace(double* lo, double* hi, const double* n, double d) {
+  for (int k = 0; k < 3; ++k) {
+    if (n[k] == 0) continue;
+    double rest = d, mag = std::fabs(d);
+    for (int j = 0; j < 3; ++j) {
+      if (j == k) continue;
+      const double a = n[j] * lo[j], b = n[j] * hi[j];
+      rest -= std::min(a, b);
+      mag += std::max(std::fabs(a), std::fabs(b));
+    }
+    const double t = rest + mag * kRel + kAbs;  // >= the exact d - sum_j min n_j x_j
+    if (n[k] > 0) {
+      const double to = widen_up(t / n[k]);
+      if (to < hi[k]) hi[k] = to;
+    } else {
+      const double from = t / n[k];
+      const double down = widen_down(from);
+      if (down > lo[k]) lo[k] = down;
+    }
+    if (lo[k] > hi[k]) return false;
+  }
+  return true;
 }
 
 // Open-addressing set of packed active sets (std::unordered_set allocates per insert,
@@ -234,6 +287,16 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       conjunct_primitives.push_back(std::move(prims));
     }
   }
+  // Conjuncts that are "inside a ball" or "inside a halfspace": every box shrinks to the
+  // bounding box of its intersection with them (the feasible part of a box lies there),
+  // which cuts the boxes a solve examines by a third to a half (the bounding ball alone
+  // leaves its corners, and the picking ball inside the snow globe all of the globe's).
+  std::vector<int> conjunct_convex(conjunct_nodes.size(), -1);
+  for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) {
+    const Formula& f = problem.nodes()[static_cast<std::size_t>(conjunct_nodes[c])];
+    if (f.op == Formula::Op::Inside && problem.primitives()[static_cast<std::size_t>(f.primitive)].kind != Primitive::Kind::Torus)
+      conjunct_convex[c] = f.primitive;
+  }
   std::vector<std::vector<int>> primitive_conjuncts(np);  // the inverse
   for (std::size_t c = 0; c < conjunct_primitives.size(); ++c)
     for (int j : conjunct_primitives[c]) primitive_conjuncts[static_cast<std::size_t>(j)].push_back(static_cast<int>(c));
@@ -329,6 +392,63 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     queue.pop_back();
     if (box.ub < std::max(e.incumbent(), point_bound)) continue;  // cannot beat what is known
     ++e.stats.boxes;
+    {
+      // A box's halves each meet a convex set the box is the bounding box of, so this
+      // rarely empties a box; it shrinks the ones the set's surface crosses.
+      bool empty = false;
+      for (std::uint32_t c = 0; c < box.n_conjuncts && !empty; ++c) {
+        const int j = conjunct_convex[static_cast<std::size_t>(conjunct_pool[box.conjuncts + c])];
+        if (j < 0 || sign_pool[box.signs + static_cast<std::size_t>(j)] != 0) continue;
+        const Primitive& q = problem.primitives()[static_cast<std::size_t>(j)];
+        empty = q.kind == Primitive::Kind::Ball ? !contract_to_ball(box.lo, box.hi, q.v.data(), radius2_hi[static_cast<std::size_t>(j)])
+                                                : !contract_to_halfspace(box.lo, box.hi, q.v.data(), q.s);
+      }
+      if (empty) continue;
+    }
+    // The score bound first: a box it prunes needs no surface signs.
+    double ub = INFINITY;
+    const std::uint32_t ns = box.n_sites;
+    const int* box_sites = site_pool.data() + box.sites;
+    if (planes) {
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        objective_range(static_cast<std::size_t>(box_sites[q]), box.lo, box.hi, range_lo[q], range_hi[q]);
+        ub = std::min(ub, range_hi[q]);
+      }
+    } else {
+      // distance2_range over contiguous coordinates, branch-free (a > 0 implies b > 0).
+      const double* X = site_x.data() + box.sites;
+      const double* Y = site_y.data() + box.sites;
+      const double* Z = site_z.data() + box.sites;
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        const double ax = box.lo[0] - X[q], bx = box.hi[0] - X[q];
+        const double ay = box.lo[1] - Y[q], by = box.hi[1] - Y[q];
+        const double az = box.lo[2] - Z[q], bz = box.hi[2] - Z[q];
+        const double ax2 = ax * ax, bx2 = bx * bx, ay2 = ay * ay, by2 = by * by, az2 = az * az, bz2 = bz * bz;
+        const double mx = std::max(ax2, bx2) + std::max(ay2, by2) + std::max(az2, bz2);
+        const double mn = ((ax > 0 ? ax2 : 0.0) + (bx < 0 ? bx2 : 0.0)) + ((ay > 0 ? ay2 : 0.0) + (by < 0 ? by2 : 0.0)) +
+                          ((az > 0 ? az2 : 0.0) + (bz < 0 ? bz2 : 0.0));
+        range_lo[q] = std::max(0.0, widen_down(mn));
+        range_hi[q] = widen_up(mx);
+      }
+      for (std::uint32_t q = 0; q < ns; ++q) ub = std::min(ub, range_hi[q]);
+    }
+    if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
+      // The nearer of the two sites with the smallest single-site bounds bounds F too,
+      // and much more tightly where their cells meet (half the boxes, or fewer).
+      std::uint32_t q1 = ns, q2 = ns;
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        if (q1 == ns || range_hi[q] < range_hi[q1]) {
+          q2 = q1;
+          q1 = q;
+        } else if (q2 == ns || range_hi[q] < range_hi[q2]) {
+          q2 = q;
+        }
+      }
+      const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
+      const double p2[3] = {site_x[box.sites + q2], site_y[box.sites + q2], site_z[box.sites + q2]};
+      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2));
+    }
+    if (ub < std::max(e.incumbent(), point_bound)) continue;
     // Surfaces that still cross the box; the others get their certain sign (in a fresh
     // copy of the signs when any changed: the parent's are shared with the sibling).
     still_surfaces.clear();
@@ -388,49 +508,6 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
       }
     }
-    double ub = INFINITY;
-    const std::uint32_t ns = box.n_sites;
-    const int* box_sites = site_pool.data() + box.sites;
-    if (planes) {
-      for (std::uint32_t q = 0; q < ns; ++q) {
-        objective_range(static_cast<std::size_t>(box_sites[q]), box.lo, box.hi, range_lo[q], range_hi[q]);
-        ub = std::min(ub, range_hi[q]);
-      }
-    } else {
-      // distance2_range over contiguous coordinates, branch-free (a > 0 implies b > 0).
-      const double* X = site_x.data() + box.sites;
-      const double* Y = site_y.data() + box.sites;
-      const double* Z = site_z.data() + box.sites;
-      for (std::uint32_t q = 0; q < ns; ++q) {
-        const double ax = box.lo[0] - X[q], bx = box.hi[0] - X[q];
-        const double ay = box.lo[1] - Y[q], by = box.hi[1] - Y[q];
-        const double az = box.lo[2] - Z[q], bz = box.hi[2] - Z[q];
-        const double ax2 = ax * ax, bx2 = bx * bx, ay2 = ay * ay, by2 = by * by, az2 = az * az, bz2 = bz * bz;
-        const double mx = std::max(ax2, bx2) + std::max(ay2, by2) + std::max(az2, bz2);
-        const double mn = ((ax > 0 ? ax2 : 0.0) + (bx < 0 ? bx2 : 0.0)) + ((ay > 0 ? ay2 : 0.0) + (by < 0 ? by2 : 0.0)) +
-                          ((az > 0 ? az2 : 0.0) + (bz < 0 ? bz2 : 0.0));
-        range_lo[q] = std::max(0.0, widen_down(mn));
-        range_hi[q] = widen_up(mx);
-      }
-      for (std::uint32_t q = 0; q < ns; ++q) ub = std::min(ub, range_hi[q]);
-    }
-    if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
-      // The nearer of the two sites with the smallest single-site bounds bounds F too,
-      // and much more tightly where their cells meet (half the boxes, or fewer).
-      std::uint32_t q1 = ns, q2 = ns;
-      for (std::uint32_t q = 0; q < ns; ++q) {
-        if (q1 == ns || range_hi[q] < range_hi[q1]) {
-          q2 = q1;
-          q1 = q;
-        } else if (q2 == ns || range_hi[q] < range_hi[q2]) {
-          q2 = q;
-        }
-      }
-      const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
-      const double p2[3] = {site_x[box.sites + q2], site_y[box.sites + q2], site_z[box.sites + q2]};
-      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2));
-    }
-    if (ub < std::max(e.incumbent(), point_bound)) continue;
     still_sites.clear();
     for (std::uint32_t q = 0; q < ns; ++q)
       if (range_lo[q] <= ub) still_sites.push_back(box_sites[q]);
@@ -465,7 +542,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     bool torus_crossing = false;
     if (has_torus)
       for (int j : still_surfaces) torus_crossing |= in.torus[static_cast<std::size_t>(j)];
-    const bool small_sets = still_sites.size() <= 3 && still_surfaces.size() <= 3;
+    // A box no surface crosses holds only interior points of the region, where the
+    // optimum needs four active functions (below): its combinations are the 4-subsets of
+    // its sites, few enough to enumerate at once for up to kInteriorLeafSites sites.
+    const bool small_sets = (still_sites.size() <= 3 && still_surfaces.size() <= 3) ||
+                            (still_surfaces.empty() && still_sites.size() <= kInteriorLeafSites);
     const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes >= options.torus_box_budget;
     if (torus_crossing && !torus_leaf_reached) {
       // fall through to the split
@@ -489,6 +570,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
         if (k.empty()) return;
         for_each_subset(still_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
+          // No surface and fewer than four functions: the stationary points there are
+          // not local maxima in space (a direction off the functions' span raises all of
+          // them, or their maxima form a line or plane, which is skipped as degenerate),
+          // so they cannot be the optimum. The brute-force oracle still tries them.
+          if (m.empty() && k.size() < 4) return;
           if (first_time(k, m)) e.consider(k, m);
         });
       });

@@ -3,6 +3,7 @@
 // sampling of the feasible set (no sample may beat the certified optimum).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include <snowglobe/core/delaunay.hpp>
@@ -263,6 +264,36 @@ TEST(KktEnumerator, BranchAndBoundOnLatticeSitesEqualsBruteForce) {
   }
 }
 
+
+// Halfspace conjuncts cut the globe (branch and bound shrinks its boxes to them): normals
+// with zero components, planes through lattice points, and tilted ones, several at once,
+// so that the optimum often sits on one or two of the planes or where they meet the ball.
+TEST(KktEnumerator, BranchAndBoundUnderHalfspacesEqualsBruteForce) {
+  st::Rng rng(st::test_seed(4209));
+  const long instances = st::scaled(1500);
+  int on_a_plane = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    const int sites = 4 + static_cast<int>(k % 4);
+    for (int i = 0; i < sites; ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+    std::vector<int> all{p.inside(p.add_ball({0, 0, 0}, rng.uniform(0.5, 1.0)))};
+    std::vector<int> planes;
+    for (int h = 0; h < 1 + static_cast<int>(k % 3); ++h) {
+      ss::Vec3 n{std::floor(rng.uniform(-2, 2)), std::floor(rng.uniform(-2, 2)), std::floor(rng.uniform(-2, 2))};
+      if (k % 2) n = {n[0] + rng.uniform(-0.5, 0.5), n[1], n[2] + rng.uniform(-0.5, 0.5)};
+      if (n[0] == 0 && n[1] == 0 && n[2] == 0) n[2] = 1;
+      const double d = k % 4 < 2 ? 0.25 * std::floor(rng.uniform(-2, 3)) : rng.uniform(-0.5, 0.5);
+      planes.push_back(p.add_halfspace(n, d));
+      all.push_back(p.inside(planes.back()));
+    }
+    p.set_feasible_region(p.all_of(all));
+    const ss::SolverResult brute = ss::solve_brute_force(p);
+    expect_same(ss::solve_branch_and_bound(p), brute, k, "branch and bound vs brute force (halfspaces)");
+    for (int j : brute.active_primitives) on_a_plane += std::find(planes.begin(), planes.end(), j) != planes.end();
+  }
+  std::printf("[ halfspace] %ld instances, %d active halfspaces at the optima\n", instances, on_a_plane);
+  EXPECT_GT(on_a_plane, instances / 4);
+}
 TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
   st::Rng rng(st::test_seed(4202));
   const long instances = st::scaled(10000);

@@ -106,6 +106,11 @@ SolverResult solve_pruned(const Problem& problem, const SolverOptions& options =
 // certainly satisfied on the box. The optimum lies in a surviving box with its whole
 // active set local to it, so the answer is the same. Feasible box centres bound the
 // optimum from below, and candidates certainly under that bound are dropped unexamined.
+// Every box first shrinks to the bounding box of its part inside the region's "inside a
+// ball / halfspace" conjuncts (outward-rounded, so no feasible point is lost). A box no
+// surface crosses lies in the region's interior, where an optimum needs four active
+// functions: only 4-subsets of its sites are tried there (the stationary points of fewer
+// are not local maxima in space).
 SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options = {});
 
 }  // namespace snowglobe::solver
