@@ -155,7 +155,8 @@ int run_solve(const std::vector<std::string>& args) {
   std::printf("status      optimal%s%s\n", r.tie ? " (tie: another point reaches the same value)" : "",
               r.approximate ? " (approximate: the optimum may lie on the torus surface; the value is enclosed by boxes)" : "");
   std::printf("point       %.17g %.17g %.17g\n", r.point[0], r.point[1], r.point[2]);
-  std::printf("value       [%.17g, %.17g]\n", r.value_lo, r.value_hi);
+  std::printf("value       [%.17g, %.17g]%s\n", r.value_lo, r.value_hi,
+              r.exact_answer ? " (from the exact optimum)" : " (double-interval enclosure)");
   std::printf("active      %s", problem.sites().empty() ? "planes" : "sites");
   for (int i : r.active_sites) std::printf(" %d", i);
   std::printf("; primitives");

@@ -210,11 +210,15 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
 
   // Score bounds over a box: sites t² = |x - p|² in plain doubles; weighted planes
   // t = |w n.x - w d| through the DoubleInterval inputs (w n and w d are rounded
-  // products, and plane objectives are rare and small).
+  // products, and plane objectives are rare and small), which live in the frame centred
+  // at e.origin().
   const bool planes = in.planes;
+  auto local_box = [&](const double* lo, const double* hi) {
+    return e.to_local({DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])});
+  };
   auto objective_range = [&](std::size_t i, const double* lo, const double* hi, double& mn, double& mx) {
     if (planes) {
-      const V3<DI> x{DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])};
+      const V3<DI> x = local_box(lo, hi);
       const DI a = dot(in.N[i], x) - in.Nd[i];
       mx = std::max(std::fabs(a.lo()), std::fabs(a.hi()));
       mn = (a.lo() <= 0 && a.hi() >= 0) ? 0.0 : std::min(std::fabs(a.lo()), std::fabs(a.hi()));
@@ -234,7 +238,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) {
     const Primitive& q = problem.primitives()[j];
     if (q.kind == Primitive::Kind::Torus) {
-      const V3<DI> x{DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])};
+      const V3<DI> x = local_box(lo, hi);
       const V3<DI> d = sub(x, in.TM[j]);
       const DI dd = sqr(d[0]) + sqr(d[1]) + sqr(d[2]);
       const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));

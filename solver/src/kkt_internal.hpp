@@ -156,6 +156,31 @@ Inputs<T> make_inputs(const Problem& pr) {
   return in;
 }
 
+// The double-interval inputs in a frame centred at o (x_local = x - o), enclosed
+// outward. Every quantity the filter decides is invariant under the shift, and the
+// region's bounding ball centred at o puts its coordinates at the scale of the ball:
+// the sums and differences of the systems then lose precision relative to the ball's
+// radius instead of to the coordinates' magnitude -- for a globe of radius 1e-3 at
+// distance 1 from the origin, enclosures a thousand to a million times narrower.
+inline void shift_inputs(Inputs<DI>& in, const Problem& pr, const Vec3& o) {
+  const V3<DI> O{DI(o[0]), DI(o[1]), DI(o[2])};
+  for (std::size_t i = 0; i < in.N.size(); ++i) in.Nd[i] = in.Nd[i] - dot(in.N[i], O);
+  for (std::size_t i = 0; i < in.P.size(); ++i) {
+    in.P[i] = sub(in.P[i], O);
+    in.P2[i] = dot(in.P[i], in.P[i]);
+  }
+  for (std::size_t j = 0; j < in.C.size(); ++j) {
+    const Primitive& q = pr.primitives()[j];
+    if (q.kind == Primitive::Kind::Halfspace) {
+      in.Cterm[j] = in.Cterm[j] - dot(in.C[j], O);  // n.(x - o) <= d - n.o
+      continue;
+    }
+    in.C[j] = sub(in.C[j], O);
+    if (q.kind == Primitive::Kind::Ball) in.Cterm[j] = dot(in.C[j], in.C[j]) - sqr(DI(q.s));
+    else in.TM[j] = sub(in.TM[j], O);
+  }
+}
+
 // The torus's two polynomials at x (d = x - m): E = |d|² - |w|²/4 and
 // G = |w|² E² - 4 s² (|w|² |d|² - (d.w)²); inside iff E < 0 or G < 0 (problem.hpp).
 // dd and dw are |d|² and d.w, passed so that box evaluation can use tighter ranges.
@@ -502,6 +527,9 @@ class Enumerator {
       : pr_(p), opt_(o), din_(make_inputs<DI>(p)) {
     const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
     bound_ = {b.v, b.s};
+    origin_ = b.v;
+    shift_inputs(din_, p, origin_);
+    local_bound_ = {{0, 0, 0}, b.s};
   }
 
   // One active set; for weighted planes, once per choice of the sides of the active planes.
@@ -523,6 +551,7 @@ class Enumerator {
     // (An exact optimum already built -- for an exact comparison -- costs nothing more.)
     if (!opt_.tight_answer && !best_.exact && finish_from_intervals(r)) return r;
     const Exact& e = best_exact();
+    r.exact_answer = true;
     const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
     for (std::size_t k = 0; k < 3; ++k) {
       const MpfrInterval v = MpfrInterval(e.X[k], 256) + MpfrInterval(e.Y[k], 256) * sd;
@@ -561,7 +590,16 @@ class Enumerator {
   };
   void set_local(const LocalBox* box) { local_ = box; }
   // The problem's inputs in double intervals (shared with branch and bound's box bounds).
+  // The double-interval inputs, in the frame centred at origin() (shift_inputs).
   const Inputs<DI>& inputs() const { return din_; }
+  const Vec3& origin() const { return origin_; }
+  // A world point (or box corner) in the inputs' frame, enclosed.
+  V3<DI> to_local(const V3<DI>& x) const {
+    return {x[0] - DI(origin_[0]), x[1] - DI(origin_[1]), x[2] - DI(origin_[2])};
+  }
+  V3<DI> to_world(const V3<DI>& x) const {
+    return {x[0] + DI(origin_[0]), x[1] + DI(origin_[1]), x[2] + DI(origin_[2])};
+  }
 
  private:
   void consider(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
@@ -598,7 +636,7 @@ class Enumerator {
   static constexpr double kAnswerWidth = 1e-11;
   bool finish_from_intervals(SolverResult& r) const {
     if (!best_.point) return false;
-    const V3<DI>& x = *best_.point;
+    const V3<DI> x = to_world(*best_.point);
     const double scale =
         bound_.radius + std::max({std::fabs(bound_.centre[0]), std::fabs(bound_.centre[1]), std::fabs(bound_.centre[2])});
     for (std::size_t k = 0; k < 3; ++k) {
@@ -673,7 +711,7 @@ class Enumerator {
   bool feasible_point(const Vec3& x) const { return pr_.contains(point_signs(x, {})); }
   // Every primitive's exact sign at the double point x, 0 for those listed in on.
   std::vector<int> point_signs(const Vec3& x, const std::vector<int>& on) const {
-    const V3<DI> xi{DI(x[0]), DI(x[1]), DI(x[2])};
+    const V3<DI> xi = to_local({DI(x[0]), DI(x[1]), DI(x[2])});
     std::vector<int> sg(din_.C.size());
     for (std::size_t j = 0; j < din_.C.size(); ++j) {
       if (std::find(on.begin(), on.end(), static_cast<int>(j)) != on.end()) continue;
@@ -924,7 +962,7 @@ class Enumerator {
 
   // All decisions in double intervals; false when any is unknown.
   bool try_intervals(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
-    const Solved<DI> s = solve_linear(din_, K, M, bound_, signs);
+    const Solved<DI> s = solve_linear(din_, K, M, local_bound_, signs);
     if (s.kind == Solved<DI>::Unknown || s.kind == Solved<DI>::RankDeficient) return false;
     if (s.kind == Solved<DI>::Degenerate) {
       ++stats.degenerate;
@@ -945,7 +983,7 @@ class Enumerator {
       // whatever its feasibility: drop it before any decision that might need exactness.
       const DI score = score_interval(x, K, signs);
       if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
-      if (local_ && !din_.planes && inside(x, *local_)) {
+      if (local_ && !din_.planes && inside(to_world(x), *local_)) {
         const Sgn keep_it = local_decision(x, K, M, score);
         if (keep_it == Sgn::Unknown) return false;
         if (keep_it == Sgn::Pos) keep.push_back({static_cast<int>(b), score, x});
@@ -1025,7 +1063,7 @@ class Enumerator {
       const Exact& x = cands[b];
       // The exact candidate enclosed in double intervals: every sign those decide needs no
       // rational arithmetic (most of them: the combination escalated for one hard sign).
-      const V3<DI> xi = enclose(x);
+      const V3<DI> xi = to_local(enclose(x));
       const auto score = score_exact(x, K, signs);
       const DI score_i = enclose(score, x.D);
       if (score_i.hi() < floor_ || (best_.found && score_i.hi() < best_.score.lo())) continue;  // cannot be the optimum nor a tie
@@ -1147,7 +1185,9 @@ class Enumerator {
   }
   mutable std::optional<Inputs<Rational>> qin_;
   mutable std::vector<bool> objective_ready_, primitive_ready_;
-  Bound bound_;
+  Bound bound_;        // the region's bounding ball, in world coordinates
+  Vec3 origin_{};      // the frame of din_: its centre
+  Bound local_bound_;  // the bounding ball in that frame
   Best best_;
   double floor_ = -INFINITY;
   const LocalBox* local_ = nullptr;

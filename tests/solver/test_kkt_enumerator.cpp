@@ -329,6 +329,63 @@ TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
   EXPECT_LT(escalated * 100, combos) << "fewer than 1% of combinations may need exact arithmetic";
 }
 
+// Refinement's globes are small and far from the origin (radius 1e-3 at coordinates
+// near 1): the interval filter works in a frame centred at the bounding ball, and exact
+// rational arithmetic in world coordinates (exact_only) is the oracle. The answer must
+// stay tight relative to the globe, not to the coordinates.
+TEST(KktEnumerator, SmallGlobesFarFromTheOriginAgainstExact) {
+  st::Rng rng(st::test_seed(4211));
+  const long instances = st::scaled(300);
+  double widest = 0;
+  int optimal = 0, rebuilt = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Vec3 c;
+    double R;
+    const ss::Problem unit = random_instance(rng, k, 5 + static_cast<int>(k % 3), c, R, 1);
+    const double scale = k % 2 ? 1e-3 : 1e-5;
+    const ss::Vec3 o{rng.uniform(-1, 1), rng.uniform(0.5, 2), rng.uniform(-3, 3)};
+    auto at = [&](const ss::Vec3& x) { return ss::Vec3{o[0] + scale * x[0], o[1] + scale * x[1], o[2] + scale * x[2]}; };
+    // The same construction, shrunk and moved (primitives and formula copied as they are).
+    ss::Problem p;
+    for (const auto& s : unit.sites()) p.add_site(at(s));
+    for (const auto& q : unit.primitives()) {
+      if (q.kind == ss::Primitive::Kind::Ball) p.add_ball(at(q.v), scale * q.s);
+      else p.add_halfspace(q.v, q.s * scale + q.v[0] * o[0] + q.v[1] * o[1] + q.v[2] * o[2]);
+    }
+    std::vector<int> map(unit.nodes().size());
+    for (std::size_t i = 0; i < unit.nodes().size(); ++i) {
+      const ss::Formula& f = unit.nodes()[i];
+      std::vector<int> kids;
+      for (int ch : f.children) kids.push_back(map[static_cast<std::size_t>(ch)]);
+      switch (f.op) {
+        case ss::Formula::Op::Inside: map[i] = p.inside(f.primitive); break;
+        case ss::Formula::Op::Outside: map[i] = p.outside(f.primitive); break;
+        case ss::Formula::Op::And: map[i] = p.all_of(kids); break;
+        case ss::Formula::Op::Or: map[i] = p.any_of(kids); break;
+        case ss::Formula::Op::Not: map[i] = p.negation(kids[0]); break;
+      }
+    }
+    p.set_feasible_region(map[static_cast<std::size_t>(unit.root())]);
+    const ss::SolverResult exact = ss::solve_brute_force(p, {.exact_only = true});
+    const ss::SolverResult bb = ss::solve_branch_and_bound(p);
+    ASSERT_EQ(bb.status, exact.status) << "instance " << k;
+    if (exact.status != Status::Optimal) continue;
+    ASSERT_TRUE(bb.value_lo <= exact.value_hi && exact.value_lo <= bb.value_hi) << "instance " << k;
+    if (!exact.tie) {
+      for (std::size_t i = 0; i < 3; ++i) ASSERT_NEAR(bb.point[i], exact.point[i], 1e-9 * scale) << "instance " << k;
+    }
+    ASSERT_TRUE(p.contains_point(bb.point)) << "instance " << k;
+    widest = std::max(widest, (bb.value_hi - bb.value_lo) / bb.value_hi);
+    ++optimal;
+    rebuilt += bb.exact_answer;
+  }
+  std::printf("[ small    ] %ld instances, widest value enclosure %.2g of the value, %d of %d answers rebuilt exactly\n",
+              instances, widest, rebuilt, optimal);
+  EXPECT_LT(widest, 1e-11);
+  // Only ties and exact comparisons leave the intervals' answer (a wide one would too).
+  EXPECT_LT(rebuilt * 20, optimal);
+}
+
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
   st::Rng rng(st::test_seed(4201));
   const long instances = st::scaled(120);

@@ -68,9 +68,10 @@ struct SolverResult {
   // optimum is rounded to nearest when the combination needed exact arithmetic; when
   // the double intervals decided it, the point is the midpoint of their enclosure of
   // the optimum when that is at most 1e-11 of the bounding ball's scale (radius plus
-  // its centre's largest coordinate) per coordinate, typically 1e-16..1e-13 of it --
-  // otherwise, or with SolverOptions::tight_answer, the exact optimum is rebuilt and
-  // rounded.
+  // its centre's largest coordinate) per coordinate -- the intervals work in a frame
+  // centred at that ball, so typically a few ulps of the coordinates plus 1e-16..1e-13
+  // of the radius -- otherwise, or with SolverOptions::tight_answer, the exact optimum
+  // is rebuilt and rounded (exact_answer).
   Vec3 point{};
   // Certified enclosure of the optimal value of F: a few ulps wide when exact, the
   // double intervals' width otherwise (relative 1e-15..1e-12 typically).
@@ -78,6 +79,9 @@ struct SolverResult {
   std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
   bool tie = false;              // another combination reached the same value at another point
+  // Whether point and value come from the exact optimum (rounded point, enclosure a few
+  // ulps wide) rather than from the double intervals' enclosure of it.
+  bool exact_answer = false;
   // With a torus: the optimum may lie on the torus surface, where the answer comes from
   // boxes rather than a KKT point. value_lo/hi still enclose the optimal value, the point is
   // feasible (checked exactly) with F(point) >= value_lo, and the active set is empty.
