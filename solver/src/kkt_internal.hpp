@@ -74,10 +74,10 @@ struct Inputs {
   std::vector<V3<T>> P, C;
   std::vector<T> P2;     // |p|²
   std::vector<T> Cterm;  // ball: |c|² - r²; halfspace: d
-  std::vector<bool> ball;
+  std::vector<char> ball;  // (char, not bool: read in the inner loops)
   // Spindle tori (problem.hpp): midpoint m, axis w = b - a, |w|², s² = r² - |w|²/4,
   // indexed like the primitives (unused entries for the others).
-  std::vector<bool> torus;
+  std::vector<char> torus;
   std::vector<V3<T>> TM, TW;
   std::vector<T> TWW, TS2;
 };
@@ -708,7 +708,23 @@ class Enumerator {
   }
   // Whether the double point x lies in closure(S): intervals first, exact for the
   // primitives they cannot decide.
-  bool feasible_point(const Vec3& x) const { return pr_.contains(point_signs(x, {})); }
+  bool feasible_point(const Vec3& x) const {
+    const V3<DI> xi = to_local({DI(x[0]), DI(x[1]), DI(x[2])});
+    return holds_memo([&](int j) {
+      const Sgn s = interval_sign(static_cast<std::size_t>(j), xi);
+      return (s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(j, x);
+    });
+  }
+  // Problem::holds with each primitive's sign computed at most once.
+  template <class F>
+  bool holds_memo(F&& compute) const {
+    memo_.assign(din_.C.size(), 2);
+    return pr_.holds([&](int j) {
+      signed char& m = memo_[static_cast<std::size_t>(j)];
+      if (m == 2) m = static_cast<signed char>(compute(j));
+      return static_cast<int>(m);
+    });
+  }
   // Every primitive's exact sign at the double point x, 0 for those listed in on.
   std::vector<int> point_signs(const Vec3& x, const std::vector<int>& on) const {
     const V3<DI> xi = to_local({DI(x[0]), DI(x[1]), DI(x[2])});
@@ -993,14 +1009,20 @@ class Enumerator {
       const Sgn minimal = minimal_interval(x, K, score);
       if (minimal == Sgn::Unknown) return false;
       if (minimal == Sgn::Neg) continue;
-      signs_.assign(din_.C.size(), 0);
-      for (std::size_t j = 0; j < din_.C.size(); ++j) {
-        if (std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end()) continue;  // on it: 0
-        const Sgn sg = interval_sign(j, x);
-        if (sg == Sgn::Unknown || sg == Sgn::Zero) return false;
-        signs_[j] = as_int(sg);
-      }
-      if (pr_.contains(signs_)) keep.push_back({static_cast<int>(b), score, x});
+      // Feasibility with the signs the formula asks for (short circuits), in intervals:
+      // an undecided one escalates, whether or not the answer would have needed it.
+      bool unknown = false;
+      const bool feasible = holds_memo([&](int j) {
+        if (std::find(M.begin(), M.end(), j) != M.end()) return 0;  // on it
+        const Sgn sg = interval_sign(static_cast<std::size_t>(j), x);
+        if (sg == Sgn::Unknown || sg == Sgn::Zero) {
+          unknown = true;
+          return 1;
+        }
+        return as_int(sg);
+      });
+      if (unknown) return false;
+      if (feasible) keep.push_back({static_cast<int>(b), score, x});
     }
     auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
     for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
@@ -1192,6 +1214,7 @@ class Enumerator {
   double floor_ = -INFINITY;
   const LocalBox* local_ = nullptr;
   std::vector<int> signs_;  // scratch
+  mutable std::vector<signed char> memo_;  // holds_memo's: 2 = not yet computed
 };
 
 // Calls f(chosen) for chosen extended by every subset of items[from..] of at most

@@ -194,6 +194,52 @@ void expect_same(const ss::SolverResult& a, const ss::SolverResult& b, long k, c
 // Problem::primitive_sign decides balls and halfspaces with floating-point expansions;
 // rational arithmetic is the oracle, on points within a few ulps of the surfaces (the
 // only ones where the sign is hard), exact zeros, and coordinates of mixed magnitude.
+// Problem::holds (signs on demand, short circuits, sides of zeros tried as met) against
+// Problem::contains (all signs, every side of every zero): random formulas over a few
+// primitives, repeated leaves, nested negations, and up to six zeros.
+TEST(KktEnumerator, LazyFormulaEvaluationAgreesWithContains) {
+  st::Rng rng(st::test_seed(4213));
+  const long formulas = st::scaled(2000);
+  long asked = 0, total = 0, true_count = 0;
+  for (long k = 0; k < formulas; ++k) {
+    ss::Problem p;
+    const int np = 3 + static_cast<int>(k % 8);
+    for (int j = 0; j < np; ++j) p.add_ball({rng.uniform(-1, 1), 0, 0}, 0.5);
+    // A random tree, built bottom-up from leaves.
+    std::vector<int> pool;
+    for (int j = 0; j < np; ++j) pool.push_back(rng.uniform(0, 1) < 0.5 ? p.inside(j) : p.outside(j));
+    for (int step = 0; step < 6 + static_cast<int>(k % 10); ++step) {
+      const double r = rng.uniform(0, 1);
+      const int a = pool[static_cast<std::size_t>(rng.uniform(0, 1) * static_cast<double>(pool.size())) % pool.size()];
+      const int b = pool[static_cast<std::size_t>(rng.uniform(0, 1) * static_cast<double>(pool.size())) % pool.size()];
+      const int c = static_cast<int>(rng.uniform(0, np)) % np;
+      pool.push_back(r < 0.35 ? p.all_of({a, b, rng.uniform(0, 1) < 0.5 ? p.inside(c) : p.outside(c)})
+                     : r < 0.7 ? p.any_of({a, b})
+                               : p.negation(a));
+    }
+    p.set_feasible_region(pool.back());
+    for (int trial = 0; trial < 8; ++trial) {
+      std::vector<int> signs(static_cast<std::size_t>(np));
+      for (int& s : signs) s = rng.uniform(0, 1) < 0.5 ? -1 : 1;
+      const int zeros = static_cast<int>(rng.uniform(0, 7));
+      for (int z = 0; z < zeros; ++z) signs[static_cast<std::size_t>(rng.uniform(0, np)) % signs.size()] = 0;
+      std::vector<char> seen(signs.size(), 0);
+      const bool lazy = p.holds([&](int j) {
+        seen[static_cast<std::size_t>(j)] = 1;
+        return signs[static_cast<std::size_t>(j)];
+      });
+      ASSERT_EQ(lazy, p.contains(signs)) << "formula " << k << ", trial " << trial;
+      for (char c : seen) asked += c;
+      total += np;
+      true_count += lazy;
+    }
+  }
+  std::printf("[ lazy     ] %ld formulas x 8 sign vectors: %ld true, %.0f%% of the signs asked\n", formulas, true_count,
+              100.0 * static_cast<double>(asked) / static_cast<double>(total));
+  EXPECT_GT(true_count, formulas);  // both outcomes are exercised
+  EXPECT_LT(true_count, 7 * formulas);
+}
+
 TEST(KktEnumerator, PrimitiveSignsAgreeWithRationals) {
   st::Rng rng(st::test_seed(4208));
   auto rational_sign = [](const ss::Primitive& q, const ss::Vec3& x) {

@@ -93,6 +93,14 @@ class Problem {
   // boundary. A boundary primitive may be taken on either side (the closure of S):
   // true when some choice of sides for the zero entries satisfies the formula.
   bool contains(const std::vector<int>& primitive_signs) const;
+  // The same with the signs asked on demand: sign(j) returns primitive j's side (-1, 0
+  // or +1, 0 again meaning either side). The formula is evaluated with short circuits,
+  // so only the primitives it needs are asked -- a point outside a forbidden region's
+  // slab never asks for the region's two spheres. sign may be called more than once for
+  // a primitive (once per choice of sides for the zeros met); memoize it if it is costly.
+  // Beyond 8 zeros met, every sign is asked and contains() decides.
+  template <class Sign>
+  bool holds(Sign&& sign) const;
   // Whether every one of the given nodes holds for some choice of sides of the
   // primitives listed in boundary (their entries of signs are overwritten; the others
   // must be nonzero for the primitives the nodes test). 2^|boundary| evaluations.
@@ -115,6 +123,8 @@ class Problem {
 
  private:
   bool eval(int node, const std::vector<int>& signs) const;
+  template <class Side>
+  bool eval_with(int node, Side& side) const;
   Membership eval3(int node, const int* signs) const;
   std::vector<Vec3> sites_;
   std::vector<WeightedPlane> planes_;
@@ -123,5 +133,62 @@ class Problem {
   std::vector<std::vector<int>> simplices_;
   int root_ = -1;
 };
+
+template <class Side>
+bool Problem::eval_with(int node, Side& side) const {
+  const Formula& f = nodes_[static_cast<std::size_t>(node)];
+  switch (f.op) {
+    case Formula::Op::Inside: return side(f.primitive) < 0;
+    case Formula::Op::Outside: return side(f.primitive) > 0;
+    case Formula::Op::Not: return !eval_with(f.children[0], side);
+    case Formula::Op::And:
+      for (int c : f.children)
+        if (!eval_with(c, side)) return false;
+      return true;
+    case Formula::Op::Or:
+      for (int c : f.children)
+        if (eval_with(c, side)) return true;
+      return false;
+  }
+  return false;
+}
+
+template <class Sign>
+bool Problem::holds(Sign&& sign) const {
+  if (root_ < 0) return true;
+  // Zeros get sides from the bits of choice, in the order they are met. When an
+  // evaluation meets a new zero, the enumeration restarts over the larger set; the last
+  // round meets no new one, so it has tried every combination of sides of every zero
+  // that can matter (the others leave the evaluation unchanged).
+  int zeros[8];
+  unsigned nz = 0, choice = 0;
+  bool overflow = false;
+  auto side = [&](int j) {
+    const int s = sign(j);
+    if (s != 0) return s;
+    unsigned k = 0;
+    while (k < nz && zeros[k] != j) ++k;
+    if (k == nz) {
+      if (nz == 8) {
+        overflow = true;
+        return -1;
+      }
+      zeros[nz++] = j;
+    }
+    return (choice >> k) & 1u ? 1 : -1;
+  };
+  for (;;) {
+    const unsigned before = nz;
+    const bool value = eval_with(root_, side);
+    if (overflow) {
+      std::vector<int> all(primitives_.size());
+      for (std::size_t j = 0; j < all.size(); ++j) all[j] = sign(static_cast<int>(j));
+      return contains(all);
+    }
+    if (value) return true;
+    if (nz != before) choice = 0;
+    else if (++choice >= (1u << nz)) return false;
+  }
+}
 
 }  // namespace snowglobe::solver
