@@ -162,7 +162,9 @@ int Problem::forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double 
   const int lo = add_halfspace({-n[0], -n[1], -n[2]}, half_width - d);  // n.x >= d - w
   const int hi = add_halfspace(n, d + half_width);                      // n.x <= d + w
   const int x_or = any_of({all_of({inside(b1), outside(b2)}), all_of({outside(b1), inside(b2)})});
-  return all_of({x_or, inside(lo), inside(hi)});
+  // The slab first: most points are outside it, and a lazy evaluation
+  // (Problem::holds) then never needs the two spheres.
+  return all_of({inside(lo), inside(hi), x_or});
 }
 
 bool Problem::eval(int node, const std::vector<int>& signs) const {
