@@ -515,11 +515,19 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     still_sites.clear();
     for (std::uint32_t q = 0; q < ns; ++q)
       if (range_lo[q] <= ub) still_sites.push_back(box_sites[q]);
-    // The centre, if certainly feasible, bounds the optimum from below.
+    // The centre, if certainly feasible, bounds the optimum from below. Its score first:
+    // the feasibility test is worth its cost only for a centre that raises the bound.
+    // (The still sites suffice: any other is farther from the box than ub >= F there.)
     {
       const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
-      bool certain = true;
-      if (!still_surfaces.empty()) {
+      double value = INFINITY;
+      for (int i : still_sites) {
+        double mn, mx;
+        objective_range(static_cast<std::size_t>(i), c, c, mn, mx);
+        value = std::min(value, mn);
+      }
+      bool certain = value > point_bound;
+      if (certain && !still_surfaces.empty()) {
         std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs), np, at_centre.begin());
         for (int j : still_surfaces) {
           at_centre[static_cast<std::size_t>(j)] = primitive_sign(static_cast<std::size_t>(j), c, c);
@@ -531,15 +539,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         certain = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])], centre_signs) ==
                   Problem::Membership::Inside;
       if (certain) {
-        double value = INFINITY;
-        for (int i : still_sites) {
-          double mn, mx;
-          objective_range(static_cast<std::size_t>(i), c, c, mn, mx);
-          value = std::min(value, mn);
-        }
-        point_bound = std::max(point_bound, value);
+        point_bound = value;
         e.raise_floor(point_bound);
-        if (has_torus && value > best_centre.lo) best_centre = {true, {c[0], c[1], c[2]}, value};
+        if (has_torus) best_centre = {true, {c[0], c[1], c[2]}, value};
       }
     }
     const double size = std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
