@@ -517,14 +517,26 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       if (range_lo[q] <= ub) still_sites.push_back(box_sites[q]);
     // The centre, if certainly feasible, bounds the optimum from below. Its score first:
     // the feasibility test is worth its cost only for a centre that raises the bound.
-    // (The still sites suffice: any other is farther from the box than ub >= F there.)
+    // (The box's sites suffice: any other is farther from the box than ub >= F there.)
     {
       const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
       double value = INFINITY;
-      for (int i : still_sites) {
-        double mn, mx;
-        objective_range(static_cast<std::size_t>(i), c, c, mn, mx);
-        value = std::min(value, mn);
+      if (planes) {
+        for (int i : still_sites) {
+          double mn, mx;
+          objective_range(static_cast<std::size_t>(i), c, c, mn, mx);
+          value = std::min(value, mn);
+        }
+      } else {
+        const double* X = site_x.data() + box.sites;
+        const double* Y = site_y.data() + box.sites;
+        const double* Z = site_z.data() + box.sites;
+        double d2 = INFINITY;
+        for (std::uint32_t q = 0; q < ns; ++q) {
+          const double a = c[0] - X[q], b = c[1] - Y[q], d = c[2] - Z[q];
+          d2 = std::min(d2, a * a + b * b + d * d);
+        }
+        value = std::max(0.0, widen_down(d2));
       }
       bool certain = value > point_bound;
       if (certain && !still_surfaces.empty()) {
