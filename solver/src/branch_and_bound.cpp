@@ -160,6 +160,12 @@ bool contract_to_halfspace(double* lo, double* hi, const double* n, double d) {
 // and a solve inserts every combination it enumerates).
 class PackedSet {
  public:
+  // Empties the set, keeping a moderate capacity for the next solve.
+  void clear() {
+    if (slots_.size() > 4096) slots_ = std::vector<Slot>(256);
+    else std::fill(slots_.begin(), slots_.end(), Slot{});
+    size_ = 0;
+  }
   bool insert(std::uint64_t a, std::uint64_t b) {
     if (2 * (size_ + 1) > slots_.size()) grow();
     if (insert_slot(a, b)) {
@@ -197,6 +203,51 @@ class PackedSet {
   std::size_t size_ = 0;
 };
 
+// A heap entry: (upper bound, index) into the stored boxes, so that sifting moves 16
+// bytes instead of a whole box.
+struct Entry {
+  double ub;
+  std::uint32_t box;
+  bool operator<(const Entry& o) const { return ub < o.ub; }
+};
+
+// The containers of one solve, kept per thread between solves: refinement runs
+// thousands of small solves, and allocating the pools afresh each time cost about a
+// tenth of their time. Containers a huge solve (a torus budget's hundreds of thousands
+// of boxes) grew are released afterwards, so a thread keeps at most a few megabytes.
+struct Workspace {
+  std::vector<int> site_pool, surface_pool, sign_pool, conjunct_pool;
+  std::vector<double> site_x, site_y, site_z;
+  std::vector<Entry> queue;
+  std::vector<Box> boxes;
+  std::vector<std::uint32_t> free_slots;
+  std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre, newly_signed, K, M;
+  std::vector<double> range_lo, range_hi;
+  PackedSet tried_packed;
+
+  void clear() {
+    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool, &still_sites, &still_surfaces, &still_conjuncts,
+                    &live_nodes, &at_centre, &newly_signed, &K, &M})
+      v->clear();
+    for (auto* v : {&site_x, &site_y, &site_z, &range_lo, &range_hi}) v->clear();
+    queue.clear();
+    boxes.clear();
+    free_slots.clear();
+    tried_packed.clear();
+  }
+  void trim() {
+    constexpr std::size_t kKeep = 1 << 16;  // elements
+    auto release = [](auto& v) {
+      if (v.capacity() > kKeep) std::remove_reference_t<decltype(v)>().swap(v);
+    };
+    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool}) release(*v);
+    for (auto* v : {&site_x, &site_y, &site_z}) release(*v);
+    release(queue);
+    release(boxes);
+    release(free_slots);
+  }
+};
+
 }  // namespace
 
 SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options) {
@@ -207,6 +258,8 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   const Inputs<DI>& in = e.inputs();
   const std::size_t n = objective_count(problem), np = problem.primitives().size();
   const Primitive& bb = problem.primitives()[static_cast<std::size_t>(bound)];
+  thread_local Workspace ws;
+  ws.clear();
 
   // Score bounds over a box: sites t² = |x - p|² in plain doubles; weighted planes
   // t = |w n.x - w d| through the DoubleInterval inputs (w n and w d are rounded
@@ -306,7 +359,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     for (int j : conjunct_primitives[c]) primitive_conjuncts[static_cast<std::size_t>(j)].push_back(static_cast<int>(c));
   std::vector<char> relevant(np, 0);  // scratch: primitives of the box's undecided conjuncts
   std::vector<char> conjunct_mark(conjunct_nodes.size(), 0);
-  std::vector<int> newly_signed;
+  std::vector<int>& newly_signed = ws.newly_signed;
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
   // down to torus_leaf, and the ones left bound the optimum from above.
   const bool has_torus = problem.has_torus();
@@ -323,7 +376,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   double point_bound = -INFINITY;
   // Active sets already enumerated, packed: 4 + 4 indices of 16 bits (the problem sizes
   // the solver sees are far below 65535; larger ones fall back to the tree set).
-  PackedSet tried_packed;
+  PackedSet& tried_packed = ws.tried_packed;
   std::set<std::pair<std::vector<int>, std::vector<int>>> tried_wide;
   const bool packable = n < 0xFFFF && np < 0xFFFF;
   auto first_time = [&](const std::vector<int>& k, const std::vector<int>& m) {
@@ -333,11 +386,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     for (int j : m) b = (b << 16) | static_cast<std::uint64_t>(j + 1);
     return tried_packed.insert(a, b);
   };
-  std::vector<int> K, M;
-  std::vector<int> site_pool, surface_pool, sign_pool, conjunct_pool;
+  std::vector<int>&K = ws.K, &M = ws.M;
+  std::vector<int>&site_pool = ws.site_pool, &surface_pool = ws.surface_pool, &sign_pool = ws.sign_pool,
+  &conjunct_pool = ws.conjunct_pool;
   // The sites' coordinates beside their indices in the site pool (for weighted planes:
   // unused zeros), so the per-box distance ranges run over contiguous arrays.
-  std::vector<double> site_x, site_y, site_z;
+  std::vector<double>&site_x = ws.site_x, &site_y = ws.site_y, &site_z = ws.site_z;
   site_pool.reserve(64 * n);
   auto append_sites = [&](const std::vector<int>& list) {
     for (int i : list) {
@@ -350,16 +404,10 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   };
   surface_pool.reserve(64 * np);
   sign_pool.reserve(64 * np);
-  // A binary heap of (upper bound, index) into the stored boxes: sifting moves 16 bytes
-  // instead of a whole box. Popped boxes' slots are reused.
-  struct Entry {
-    double ub;
-    std::uint32_t box;
-    bool operator<(const Entry& o) const { return ub < o.ub; }
-  };
-  std::vector<Entry> queue;
-  std::vector<Box> boxes;
-  std::vector<std::uint32_t> free_slots;
+  // A binary heap of Entry; popped boxes' slots are reused.
+  std::vector<Entry>& queue = ws.queue;
+  std::vector<Box>& boxes = ws.boxes;
+  std::vector<std::uint32_t>& free_slots = ws.free_slots;
   auto push = [&](const Box& b) {
     std::uint32_t slot;
     if (!free_slots.empty()) {
@@ -387,8 +435,13 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre(np);
-  std::vector<double> range_lo(n), range_hi(n);  // scratch: objective ranges over the current box, by position
+  std::vector<int>&still_sites = ws.still_sites, &still_surfaces = ws.still_surfaces, &still_conjuncts = ws.still_conjuncts,
+  &live_nodes = ws.live_nodes, &at_centre = ws.at_centre;
+  at_centre.resize(np);
+  // Scratch: objective ranges over the current box, by position.
+  std::vector<double>&range_lo = ws.range_lo, &range_hi = ws.range_hi;
+  range_lo.resize(n);
+  range_hi.resize(n);
   while (!queue.empty()) {
     std::pop_heap(queue.begin(), queue.end());
     Box box = boxes[queue.back().box];
@@ -622,6 +675,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     push(box);
     push(upper);
   }
+  ws.trim();
   SolverResult r = e.finish();
   if (unresolved_ub > -INFINITY) {
     // The optimum may sit on a torus surface inside an unresolved box: the enclosure
