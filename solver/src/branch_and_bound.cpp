@@ -616,8 +616,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // A box no surface crosses holds only interior points of the region, where the
     // optimum needs four active functions (below): its combinations are the 4-subsets of
     // its sites, few enough to enumerate at once for up to kInteriorLeafSites sites.
-    const bool small_sets = (still_sites.size() <= 3 && still_surfaces.size() <= 3) ||
-                            (still_surfaces.empty() && still_sites.size() <= kInteriorLeafSites);
+    // Otherwise a leaf holds at most four functions and surfaces in all, the size of a
+    // generic active set: a box around an optimum where three surfaces meet becomes a
+    // leaf as soon as it has shed the other sites (measured: fewer instructions than
+    // leaves of up to 3 + 3, on bench and refinement problems alike).
+    const std::size_t ks = still_sites.size(), ms = still_surfaces.size();
+    const bool small_sets = (ks <= 3 && ms <= 3 && ks + ms <= 4) || (ms == 0 && ks <= kInteriorLeafSites);
     const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes >= options.torus_box_budget;
     if (torus_crossing && !torus_leaf_reached) {
       // fall through to the split
