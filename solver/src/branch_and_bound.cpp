@@ -60,7 +60,9 @@ inline void distance2_range(const double* lo, const double* hi, const double* p,
 // edge, its value widened by the distance's slope times the crossing's position error
 // (|dt| <= (e0 + e1) / (|g0 - g1| - e0 - e1) for errors e of g); an edge whose sign change is not
 // certain is bounded by its endpoints' larger distance (both are convex along it).
-double nearer_of_two_bound(const double* lo, const double* hi, const double* p, const double* q) {
+// Stops as soon as the bound reaches cap (then returns at least cap), since only a bound
+// below the caller's single-site one is of use.
+double nearer_of_two_bound(const double* lo, const double* hi, const double* p, const double* q, double cap) {
   constexpr double u = 1.2e-16;  // unit roundoff, rounded up
   auto d2 = [](const double* x, const double* s) {
     const double a = x[0] - s[0], b = x[1] - s[1], c = x[2] - s[2];
@@ -74,6 +76,7 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
     best = std::max(best, std::min(dp[c], dq[c]));
   }
   best = widen_up(best);
+  if (best >= cap) return best;
   // The certain side of the bisector at each corner (0: within rounding of it).
   double g[8], e[8];
   int side[8];
@@ -91,6 +94,7 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
       if (o == c || (side[c] != 0 && side[c] == side[o])) continue;  // no crossing
       if (side[c] == 0 || side[o] == 0) {
         best = std::max(best, widen_up(std::max({dp[c], dq[c], dp[o], dq[o]})));
+        if (best >= cap) return best;
         continue;
       }
       const double g0 = g[c], g1 = g[o], e0 = e[c], e1 = e[o];
@@ -102,6 +106,7 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
       const double dx = dt * len + 4 * u * (std::fabs(lo[k]) + std::fabs(hi[k]));
       const double v = std::max(d2(x, p), d2(x, q));
       best = std::max(best, widen_up(v + 2 * (std::sqrt(v) + dx) * dx * (1 + 8 * u)));
+      if (best >= cap) return best;
     }
   return best;
 }
@@ -222,6 +227,7 @@ struct Workspace {
   std::vector<Box> boxes;
   std::vector<std::uint32_t> free_slots;
   std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre, newly_signed, K, M;
+  std::vector<std::uint32_t> still_pos;  // still_sites' positions in the box's site arrays
   std::vector<double> range_lo, range_hi;
   PackedSet tried_packed;
 
@@ -230,6 +236,7 @@ struct Workspace {
                     &live_nodes, &at_centre, &newly_signed, &K, &M})
       v->clear();
     for (auto* v : {&site_x, &site_y, &site_z, &range_lo, &range_hi}) v->clear();
+    still_pos.clear();
     queue.clear();
     boxes.clear();
     free_slots.clear();
@@ -435,6 +442,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
+  std::vector<std::uint32_t>& still_pos = ws.still_pos;
   std::vector<int>&still_sites = ws.still_sites, &still_surfaces = ws.still_surfaces, &still_conjuncts = ws.still_conjuncts,
   &live_nodes = ws.live_nodes, &at_centre = ws.at_centre;
   at_centre.resize(np);
@@ -503,7 +511,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
       const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
       const double p2[3] = {site_x[box.sites + q2], site_y[box.sites + q2], site_z[box.sites + q2]};
-      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2));
+      ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2, ub));
     }
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     // Surfaces that still cross the box; the others get their certain sign (in a fresh
@@ -565,9 +573,15 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
       }
     }
-    still_sites.clear();
-    for (std::uint32_t q = 0; q < ns; ++q)
-      if (range_lo[q] <= ub) still_sites.push_back(box_sites[q]);
+    still_sites.resize(ns);
+    still_pos.resize(ns);
+    std::size_t kept_sites = 0;
+    for (std::uint32_t q = 0; q < ns; ++q) {
+      still_sites[kept_sites] = box_sites[q];
+      still_pos[kept_sites] = q;
+      kept_sites += range_lo[q] <= ub;
+    }
+    still_sites.resize(kept_sites);
     // The centre, if certainly feasible, bounds the optimum from below. Its score first:
     // the feasibility test is worth its cost only for a centre that raises the bound.
     // (The box's sites suffice: any other is farther from the box than ub >= F there.)
@@ -662,9 +676,19 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       if (box.hi[k] - box.lo[k] > box.hi[axis] - box.lo[axis]) axis = k;
     const double mid = 0.5 * (box.lo[axis] + box.hi[axis]);
     if (still_sites.size() != box.n_sites) {
-      box.sites = static_cast<std::uint32_t>(site_pool.size());
-      box.n_sites = static_cast<std::uint32_t>(still_sites.size());
-      append_sites(still_sites);
+      // The kept sites' indices and coordinates, copied from the box's own arrays.
+      const std::size_t from = box.sites, to = site_pool.size(), k = still_sites.size();
+      for (auto* v : {&site_x, &site_y, &site_z}) v->resize(to + k);
+      site_pool.resize(to + k);
+      for (std::size_t i = 0; i < k; ++i) {
+        const std::size_t src = from + still_pos[i];
+        site_pool[to + i] = site_pool[src];
+        site_x[to + i] = site_x[src];
+        site_y[to + i] = site_y[src];
+        site_z[to + i] = site_z[src];
+      }
+      box.sites = static_cast<std::uint32_t>(to);
+      box.n_sites = static_cast<std::uint32_t>(k);
     }
     if (still_surfaces.size() != box.n_surfaces) {
       box.surfaces = static_cast<std::uint32_t>(surface_pool.size());
