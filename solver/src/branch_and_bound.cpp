@@ -473,6 +473,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // The score bound first: a box it prunes needs no surface signs.
     double ub = INFINITY;
     const std::uint32_t ns = box.n_sites;
+    std::uint32_t q1 = 0, q2 = 0;  // sites: the positions of the two smallest bounds
     const int* box_sites = site_pool.data() + box.sites;
     if (planes) {
       for (std::uint32_t q = 0; q < ns; ++q) {
@@ -495,20 +496,22 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         range_lo[q] = std::max(0.0, widen_down(mn));
         range_hi[q] = widen_up(mx);
       }
-      for (std::uint32_t q = 0; q < ns; ++q) ub = std::min(ub, range_hi[q]);
+      // The two smallest single-site bounds, without branches (they mispredict).
+      double h1 = INFINITY, h2 = INFINITY;
+      for (std::uint32_t q = 0; q < ns; ++q) {
+        const double h = range_hi[q];
+        const bool below1 = h < h1, below2 = h < h2;
+        const std::uint32_t q_old1 = q1;
+        h2 = below1 ? h1 : (below2 ? h : h2);
+        q2 = below1 ? q_old1 : (below2 ? q : q2);
+        h1 = below1 ? h : h1;
+        q1 = below1 ? q : q1;
+      }
+      ub = h1;
     }
     if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
       // The nearer of the two sites with the smallest single-site bounds bounds F too,
       // and much more tightly where their cells meet (half the boxes, or fewer).
-      std::uint32_t q1 = ns, q2 = ns;
-      for (std::uint32_t q = 0; q < ns; ++q) {
-        if (q1 == ns || range_hi[q] < range_hi[q1]) {
-          q2 = q1;
-          q1 = q;
-        } else if (q2 == ns || range_hi[q] < range_hi[q2]) {
-          q2 = q;
-        }
-      }
       const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
       const double p2[3] = {site_x[box.sites + q2], site_y[box.sites + q2], site_z[box.sites + q2]};
       ub = std::min(ub, nearer_of_two_bound(box.lo, box.hi, p1, p2, ub));
