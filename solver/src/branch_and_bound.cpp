@@ -297,6 +297,20 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     }
   auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) {
     const Primitive& q = problem.primitives()[j];
+    if (q.kind == Primitive::Kind::Ball) {
+      // distance2_range, branch-free (a > 0 implies b > 0): ball signs are most of the
+      // box work on problems with many forbidden regions, and their branches mispredict.
+      double mn = 0, mx = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double a = lo[k] - q.v[static_cast<std::size_t>(k)], b = hi[k] - q.v[static_cast<std::size_t>(k)];
+        const double a2 = a * a, b2 = b * b;
+        mx += a2 > b2 ? a2 : b2;
+        mn += (a > 0 ? a2 : 0.0) + (b < 0 ? b2 : 0.0);
+      }
+      const int out = widen_down(mn) > radius2_hi[j];
+      const int in_ = widen_up(mx) < radius2_lo[j];
+      return out - in_;
+    }
     if (q.kind == Primitive::Kind::Torus) {
       const V3<DI> x = local_box(lo, hi);
       const V3<DI> d = sub(x, in.TM[j]);
@@ -304,13 +318,6 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));
       const Sgn sg = torus_side(sgn(E), sgn(G));
       return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
-    }
-    if (q.kind == Primitive::Kind::Ball) {
-      double mn, mx;
-      distance2_range(lo, hi, q.v.data(), mn, mx);
-      if (widen_down(mn) > radius2_hi[j]) return 1;
-      if (widen_up(mx) < radius2_lo[j]) return -1;
-      return 0;
     }
     // n.x - d: the extreme corners per axis; error <= 4u (sum |n_k x_k| + |d|).
     double mn = -q.s, mx = -q.s, mag = std::fabs(q.s);
@@ -321,9 +328,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       mag += std::max(std::fabs(a), std::fabs(b));
     }
     const double err = mag * kRel + kAbs;
-    if (mn - err > 0) return 1;
-    if (mx + err < 0) return -1;
-    return 0;
+    return static_cast<int>(mn - err > 0) - static_cast<int>(mx + err < 0);
   };
   // The region as a conjunction (the root's children when it is an And, else the root):
   // a conjunct certainly satisfied on a box is for all its sub-boxes, and its surfaces
