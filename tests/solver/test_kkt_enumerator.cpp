@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
@@ -310,6 +311,42 @@ TEST(KktEnumerator, BranchAndBoundOnLatticeSitesEqualsBruteForce) {
   }
 }
 
+
+// Branch and bound keeps its containers in a per-thread workspace between solves: solves
+// of mixed sizes (a large one between small ones), and the same solves on two threads at
+// once, give exactly the answers of a first, fresh solve.
+TEST(KktEnumerator, BranchAndBoundWorkspaceReuseAndThreads) {
+  st::Rng rng(st::test_seed(4215));
+  std::vector<ss::Problem> problems;
+  for (long k = 0; k < 60; ++k) {
+    ss::Vec3 c;
+    double R;
+    problems.push_back(random_instance(rng, k, k % 10 == 0 ? 40 : 5 + static_cast<int>(k % 4), c, R, 2));
+  }
+  auto same = [](const ss::SolverResult& a, const ss::SolverResult& b) {
+    return a.status == b.status && a.point == b.point && a.value_lo == b.value_lo && a.value_hi == b.value_hi &&
+           a.active_sites == b.active_sites && a.active_primitives == b.active_primitives &&
+           a.stats.boxes == b.stats.boxes;
+  };
+  std::vector<ss::SolverResult> first;
+  for (const auto& p : problems) first.push_back(ss::solve_branch_and_bound(p));
+  // Again in reverse order (each workspace now left by a different predecessor).
+  for (std::size_t i = problems.size(); i-- > 0;)
+    ASSERT_TRUE(same(ss::solve_branch_and_bound(problems[i]), first[i])) << "problem " << i << " (reverse order)";
+  std::vector<ss::SolverResult> a(problems.size()), b(problems.size());
+  std::thread ta([&] {
+    for (std::size_t i = 0; i < problems.size(); ++i) a[i] = ss::solve_branch_and_bound(problems[i]);
+  });
+  std::thread tb([&] {
+    for (std::size_t i = problems.size(); i-- > 0;) b[i] = ss::solve_branch_and_bound(problems[i]);
+  });
+  ta.join();
+  tb.join();
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    ASSERT_TRUE(same(a[i], first[i])) << "problem " << i << " (thread a)";
+    ASSERT_TRUE(same(b[i], first[i])) << "problem " << i << " (thread b)";
+  }
+}
 
 // Halfspace conjuncts cut the globe (branch and bound shrinks its boxes to them): normals
 // with zero components, planes through lattice points, and tilted ones, several at once,
