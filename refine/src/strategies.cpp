@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace snowglobe::refine {
@@ -219,20 +219,39 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     globe = bound;
   }
 
+  // Circumballs of the tets looked at, each computed once (the member search and the
+  // faces' test below both need them). valid: finite tet with a circumcentre.
+  struct Circumball {
+    double c[3], r;
+    bool valid;
+  };
+  std::unordered_map<TetId, Circumball> circumballs;
+  circumballs.reserve(256);
+  auto circumball = [&](TetId u) -> const Circumball& {
+    auto [it, fresh] = circumballs.try_emplace(u);
+    if (fresh) {
+      Circumball& b = it->second;
+      b.valid = false;
+      if (!mesh.is_ghost(u)) {
+        const VertexId* v = mesh.vertices(u);
+        b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
+        if (b.valid) b.r = dist(b.c, mesh.point(v[0]));
+      }
+    }
+    return it->second;
+  };
   // The tets whose circumballs meet both balls: a face-connected set containing t.
   std::vector<TetId> members{t.tet}, stack{t.tet};
-  std::unordered_set<TetId> seen{t.tet};
+  circumball(t.tet);
   while (!stack.empty()) {
     const TetId c = stack.back();
     stack.pop_back();
     for (int f = 0; f < 4; ++f) {
       const TetId u = core::tet_of(mesh.neighbors(c)[f]);
-      if (!seen.insert(u).second || mesh.is_ghost(u)) continue;
-      const VertexId* v = mesh.vertices(u);
-      double cu[3];
-      if (!circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cu)) continue;
-      const double ru = dist(cu, mesh.point(v[0]));
-      if (!balls_meet(cu, ru, pick->centre.data(), pick->radius) || !balls_meet(cu, ru, globe->centre.data(), globe->radius))
+      if (circumballs.count(u)) continue;  // seen
+      const Circumball& b = circumball(u);
+      if (!b.valid) continue;
+      if (!balls_meet(b.c, b.r, pick->centre.data(), pick->radius) || !balls_meet(b.c, b.r, globe->centre.data(), globe->radius))
         continue;
       members.push_back(u);
       stack.push_back(u);
@@ -242,18 +261,27 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   PlacementProblem out;
   out.torus = torus.has_value();
   solver::Problem& pb = out.problem;
-  std::map<VertexId, int> site;
-  // Each face of a member tet, with the tets on its two sides.
-  std::map<std::array<VertexId, 3>, std::array<TetId, 2>> faces;
+  // The members' vertices (ascending ids), and each face of a member tet with the tets
+  // on its two sides (ordered by its sorted vertex ids; a face shared by two members
+  // appears once -- either copy: they differ only in the order of the sides).
+  std::vector<VertexId> site;
+  std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> faces;
+  site.reserve(4 * members.size());
+  faces.reserve(4 * members.size());
   for (TetId c : members) {
     const VertexId* v = mesh.vertices(c);
-    for (int i = 0; i < 4; ++i) site.emplace(v[i], 0);
+    site.insert(site.end(), v, v + 4);
     for (int f = 0; f < 4; ++f) {
       std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
       std::sort(key.begin(), key.end());
-      faces.emplace(key, std::array<TetId, 2>{c, core::tet_of(mesh.neighbors(c)[f])});
+      faces.push_back({key, std::array<TetId, 2>{c, core::tet_of(mesh.neighbors(c)[f])}});
     }
   }
+  std::sort(site.begin(), site.end());
+  site.erase(std::unique(site.begin(), site.end()), site.end());
+  std::sort(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  faces.erase(std::unique(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
+              faces.end());
   // A face becomes a face of x's star only when x conflicts with exactly one of its two
   // tets. It cannot for any x of the search region when both circumballs contain the
   // picking ball, or when neither meets the region (a ghost tet never conflicts with a
@@ -265,21 +293,19 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
         all_contain = false;
         continue;
       }
-      const VertexId* v = mesh.vertices(u);
-      double cu[3];
-      if (!circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cu)) return true;
-      const double ru = dist(cu, mesh.point(v[0]));
-      const double reach = dist(cu, pick->centre.data()) + pick->radius;
-      if (!(reach < ru * (1 - 1e-9))) all_contain = false;
-      if (balls_meet(cu, ru, pick->centre.data(), pick->radius) && balls_meet(cu, ru, globe->centre.data(), globe->radius))
+      const Circumball& b = circumball(u);
+      if (!b.valid) return true;
+      const double reach = dist(b.c, pick->centre.data()) + pick->radius;
+      if (!(reach < b.r * (1 - 1e-9))) all_contain = false;
+      if (balls_meet(b.c, b.r, pick->centre.data(), pick->radius) && balls_meet(b.c, b.r, globe->centre.data(), globe->radius))
         any_meets = true;
     }
     return any_meets && !all_contain;
   };
   if (objective == PlacementObjective::Distance)
-    for (auto& [v, idx] : site) {
+    for (VertexId v : site) {
       const double* p = mesh.point(v);
-      idx = pb.add_site({p[0], p[1], p[2]});
+      pb.add_site({p[0], p[1], p[2]});
     }
 
   // The smaller ball first: the solver's branch and bound starts from the first ball of
@@ -342,9 +368,9 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   }
   if (objective == PlacementObjective::Angle && pb.weighted_planes().empty()) {
     // Nothing can become a sliver: maximise the distance instead.
-    for (auto& [v, idx] : site) {
+    for (VertexId v : site) {
       const double* p = mesh.point(v);
-      idx = pb.add_site({p[0], p[1], p[2]});
+      pb.add_site({p[0], p[1], p[2]});
     }
   }
   pb.set_feasible_region(pb.all_of(std::move(region)));
