@@ -535,9 +535,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       } else {
         if (!changed) {
           changed = true;
-          const auto from = static_cast<std::ptrdiff_t>(box.signs);
+          // (Resize, then copy by index: inserting a vector's own range into it is undefined.)
+          const std::size_t from = box.signs;
           box.signs = static_cast<std::uint32_t>(sign_pool.size());
-          sign_pool.insert(sign_pool.end(), sign_pool.begin() + from, sign_pool.begin() + from + static_cast<std::ptrdiff_t>(np));
+          sign_pool.resize(sign_pool.size() + np);
+          std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(from), np, sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs));
         }
         sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
         newly_signed.push_back(j);
