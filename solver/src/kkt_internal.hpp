@@ -589,8 +589,8 @@ class Enumerator {
     const std::vector<int>* conjuncts;  // formula nodes of the undecided conjuncts
   };
   void set_local(const LocalBox* box) { local_ = box; }
-  // The problem's inputs in double intervals (shared with branch and bound's box bounds).
-  // The double-interval inputs, in the frame centred at origin() (shift_inputs).
+  // The problem's inputs in double intervals, in the frame centred at origin()
+  // (shift_inputs; shared with branch and bound's box bounds).
   const Inputs<DI>& inputs() const { return din_; }
   const Vec3& origin() const { return origin_; }
   // A world point (or box corner) in the inputs' frame, enclosed.
