@@ -168,21 +168,8 @@ int Problem::forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double 
 }
 
 bool Problem::eval(int node, const std::vector<int>& signs) const {
-  const Formula& f = nodes_[static_cast<std::size_t>(node)];
-  switch (f.op) {
-    case Formula::Op::Inside: return signs[static_cast<std::size_t>(f.primitive)] < 0;
-    case Formula::Op::Outside: return signs[static_cast<std::size_t>(f.primitive)] > 0;
-    case Formula::Op::Not: return !eval(f.children[0], signs);
-    case Formula::Op::And:
-      for (int c : f.children)
-        if (!eval(c, signs)) return false;
-      return true;
-    case Formula::Op::Or:
-      for (int c : f.children)
-        if (eval(c, signs)) return true;
-      return false;
-  }
-  return false;
+  auto side = [&](int j) { return signs[static_cast<std::size_t>(j)]; };
+  return eval_with(node, side);
 }
 
 bool Problem::contains(const std::vector<int>& primitive_signs) const {
