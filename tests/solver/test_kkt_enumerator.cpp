@@ -311,7 +311,6 @@ TEST(KktEnumerator, BranchAndBoundOnLatticeSitesEqualsBruteForce) {
   }
 }
 
-
 // Branch and bound keeps its containers in a per-thread workspace between solves: solves
 // of mixed sizes (a large one between small ones), and the same solves on two threads at
 // once, give exactly the answers of a first, fresh solve.
