@@ -38,13 +38,17 @@ constexpr const char* kUsage =
     "      when the region is empty or unbounded. --exact skips the double-interval\n"
     "      filter; --tight rebuilds the optimum exactly (point rounded to nearest, value\n"
     "      enclosure a few ulps wide) instead of answering from the intervals.\n"
-    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--gamma G | --delta D] [--max-volume V]\n"
-    "       [--max-steiner N] [--no-torus] [--seed N] [--log FILE] [--check] [-o PREFIX]\n"
+    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--gamma G | --delta D]\n"
+    "       [--max-volume V] [--max-steiner N] [--no-torus] [--no-boundary-constraints] [--seed N]\n"
+    "       [--log FILE] [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
     "      offcenter, liteng, snowglobe (default), snowglobe-angle. R: radius-edge bound\n"
     "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
-    "      snow-globe strategies (default 0.02; a regular tet has 0.118). Picking region:\n"
-    "      radius R - G l (default G = 1) or D R. Prints the\n"
+    "      snow-globe strategies (default 0.02; a regular tet has 0.118); A: for the same\n"
+    "      strategies, tets with a dihedral angle below A degrees are slivers too (default\n"
+    "      0: off; TetGen's -q R/A). Picking region: radius R - G l (default G = 1) or D R.\n"
+    "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
+    "      encroach the boundary (the engine rejects them and splits). Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
     "      CSV line per insertion; --check runs the exact validity checker. Exit status 5\n"
     "      when the insertion budget ran out.\n";
@@ -198,6 +202,8 @@ int run_mesh(const std::vector<std::string>& args) {
       }
     } else if (a == "--rho") params.rho_bar = parse_number(a, value());
     else if (a == "--sigma") params.sigma_bar = parse_number(a, value());
+    else if (a == "--min-dihedral") params.min_dihedral_deg = parse_number(a, value());
+    else if (a == "--no-boundary-constraints") params.boundary_constraints = false;
     else if (a == "--gamma") params.gamma = parse_number(a, value());
     else if (a == "--delta") params.use_delta = true, params.delta = parse_number(a, value());
     else if (a == "--max-volume") params.max_volume = parse_number(a, value());
@@ -231,8 +237,8 @@ int run_mesh(const std::vector<std::string>& args) {
   const rf::RefineStats& st = r.stats;
   const rf::FinalQuality& q = r.quality;
   std::printf("input       %s: %zu points, convex hull domain\n", input.c_str(), points.size());
-  std::printf("strategy    %s, rho_bar %g, sigma_bar %g, gamma %g\n", rf::strategy_name(params.strategy),
-              params.rho_bar, params.sigma_bar, params.gamma);
+  std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g\n",
+              rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma);
   std::printf("steiner     %llu in %.3f s (%.0f vertices/s)\n", static_cast<unsigned long long>(st.steiner), st.seconds,
               st.seconds > 0 ? static_cast<double>(st.steiner) / st.seconds : 0.0);
   std::printf("branches   ");
@@ -260,9 +266,15 @@ int run_mesh(const std::vector<std::string>& args) {
               r.flat_boundary_tets.size());
   std::printf("quality     dihedral [%.2f, %.2f] deg, max rho %.4f, min sigma %.5f (normalised %.4f)\n",
               q.min_dihedral_deg, q.max_dihedral_deg, q.max_rho, q.min_sigma, q.min_sigma_normalized);
-  std::printf("bounds      %s: %zu tets with rho >= %g, %zu with sigma < %g\n",
-              r.budget_exhausted ? "budget exhausted" : (q.poor_rho == 0 ? "met" : "NOT met"), q.poor_rho,
+  // Circumcentre-like strategies do not remove slivers: their bounds are rho_bar's.
+  const bool removes_slivers = params.strategy != rf::StrategyKind::Circumcenter && params.strategy != rf::StrategyKind::OffCenter;
+  const bool met = q.poor_rho == 0 && (!removes_slivers || (q.slivers == 0 && q.small_dihedral == 0));
+  std::printf("bounds      %s: %zu tets with rho >= %g, %zu with sigma < %g",
+              r.budget_exhausted ? "budget exhausted" : (met ? "met" : "NOT met"), q.poor_rho,
               params.rho_bar, q.slivers, params.sigma_bar);
+  if (params.min_dihedral_deg > 0)
+    std::printf(", %zu with a dihedral angle < %g deg", q.small_dihedral, params.min_dihedral_deg);
+  std::printf("\n");
   std::printf("dihedrals  ");
   for (std::size_t b = 0; b < q.dihedral_deg.counts.size(); ++b)
     if (q.dihedral_deg.counts[b]) std::printf(" [%zu,%zu):%llu", 5 * b, 5 * b + 5, static_cast<unsigned long long>(q.dihedral_deg.counts[b]));

@@ -50,6 +50,11 @@ set_tests_properties(cli.mesh PROPERTIES PASS_REGULAR_EXPRESSION "bounds      me
 add_test(NAME cli.mesh_log COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy circumcenter
   --log ${CMAKE_CURRENT_BINARY_DIR}/cli_mesh_log.csv -o ${CMAKE_CURRENT_BINARY_DIR}/cli_mesh)
 set_tests_properties(cli.mesh_log PROPERTIES PASS_REGULAR_EXPRESSION "wrote       .*cli_mesh_log.csv \\([0-9]+ events\\)" LABELS cli)
+add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
+set_tests_properties(cli.mesh_min_dihedral PROPERTIES
+  PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
+add_test(NAME cli.mesh_bad_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 80)
+set_tests_properties(cli.mesh_bad_dihedral PROPERTIES WILL_FAIL TRUE LABELS cli)
 add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
 set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
 add_test(NAME cli.mesh_bad_number COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --rho 1.4x)

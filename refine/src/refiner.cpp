@@ -77,6 +77,8 @@ void validate(const RefineParams& p) {
   if (!(p.gamma > 0 && p.gamma <= 1)) bad("gamma must be in (0, 1]");
   if (p.use_delta && !(p.delta > 0 && p.delta < 1)) bad("delta must be in (0, 1)");
   if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
+  if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))
+    bad("min_dihedral_deg must be in [0, 70.5) (no tet has a larger minimum dihedral angle)");
 }
 
 // What the queue needs of a tet, cheaply (no angles).
@@ -128,10 +130,34 @@ struct Split {
   bool forced;
 };
 
+// The engine's boundary as strategies see it (strategy.hpp).
+class DomainView final : public BoundaryView {
+ public:
+  DomainView(const Delaunay& m, const detail::Domain& d) : m_(m), d_(d) {}
+  bool in_domain(TetId t) const override { return d_.domain_tet(m_, t); }
+  bool subsegment(VertexId a, VertexId b) const override { return d_.subsegment(a, b) >= 0; }
+  int facet_of(const VertexId* v) const override { return d_.common_facet(v, 3); }
+  void facet_plane(int f, std::array<double, 3>& n, double& d) const override {
+    const auto& p = d_.facet_plane(f);
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    n = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    // orient3d(a, b, c, x) has the sign of ((b - a) x (c - a)).(x - a), and the domain
+    // is negative: n points outwards.
+    for (double& c : n) c /= len;
+    d = n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2];
+  }
+
+ private:
+  const Delaunay& m_;
+  const detail::Domain& d_;
+};
+
 class Engine {
  public:
   Engine(Delaunay& m, const RefineParams& p, SteinerStrategy& s, EventLog* log)
-      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), ctx_{m, p, stats_, rng_} {}
+      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), view_(m, domain_), ctx_{m, p, stats_, rng_, &view_} {}
 
   RefineResult run() {
     const auto start = std::chrono::steady_clock::now();
@@ -177,7 +203,8 @@ class Engine {
 
  private:
   // --- Tets ----------------------------------------------------------------------------
-  bool poor(const Measure& q, bool& sliver) const {
+  // p: the tet's vertices (the dihedral bound needs them).
+  bool poor(const Measure& q, const double* const p[4], bool& sliver) const {
     sliver = false;
     const double rho = q.shortest > 0 ? q.R / q.shortest : kInf;
     if (rho >= p_.rho_bar) return true;
@@ -185,6 +212,10 @@ class Engine {
     if (p_.size_field && q.R > p_.size_field(q.centre.data())) return true;
     if (s_.removes_slivers() && p_.sigma_bar > 0 &&
         q.volume / (q.shortest * q.shortest * q.shortest) < p_.sigma_bar) {
+      sliver = true;
+      return true;
+    }
+    if (s_.removes_slivers() && min_dihedral_ > 0 && tet_quality(p[0], p[1], p[2], p[3]).min_dihedral < min_dihedral_) {
       sliver = true;
       return true;
     }
@@ -197,7 +228,7 @@ class Engine {
     const double* p[4] = {m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), m_.point(v[3])};
     const Measure q = measure(p);
     bool sliver;
-    if (!poor(q, sliver)) return;
+    if (!poor(q, p, sliver)) return;
     Entry e{q.shortest, {v[0], v[1], v[2], v[3]}, t, gen_[t]};
     std::sort(e.ids.begin(), e.ids.end());
     queue_.push(e);
@@ -222,7 +253,7 @@ class Engine {
     const double* pp[4] = {t.p[0].data(), t.p[1].data(), t.p[2].data(), t.p[3].data()};
     const Measure q = measure(pp);
     t.circumcentre = q.centre;
-    poor(q, t.sliver);
+    poor(q, pp, t.sliver);
 
     const Placement pl = s_.place(ctx_, t);
     const double* x = pl.point.data();
@@ -540,8 +571,9 @@ class Engine {
   EventLog* log_;
   RefineStats stats_;
   std::mt19937_64 rng_;
-  StrategyContext ctx_;
   detail::Domain domain_;
+  DomainView view_;
+  StrategyContext ctx_;
   std::priority_queue<Entry> queue_;
   std::deque<Split> segments_, facets_;
   std::set<Key3> refused_;
@@ -551,6 +583,7 @@ class Engine {
   bool cavity_valid_ = false;
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
+  const double min_dihedral_ = p_.min_dihedral_deg * (3.14159265358979323846 / 180.0);
 };
 
 Histogram make_hist(double lo, double width, std::size_t bins) { return {lo, width, std::vector<std::uint64_t>(bins, 0)}; }
@@ -583,6 +616,7 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
     fq.min_sigma_normalized = std::min(fq.min_sigma_normalized, q.sigma_normalized);
     if (q.rho >= params.rho_bar) ++fq.poor_rho;
     if (params.sigma_bar > 0 && q.sigma < params.sigma_bar) ++fq.slivers;
+    if (q.min_dihedral * kDeg < params.min_dihedral_deg) ++fq.small_dihedral;
     for (double d : q.dihedral) add(fq.dihedral_deg, d * kDeg);
     add(fq.rho, q.rho);
     add(fq.sigma_normalized, q.sigma_normalized);

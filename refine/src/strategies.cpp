@@ -29,6 +29,56 @@ bool balls_meet(const double* c1, double r1, const double* c2, double r2) {
   return dist2(c1, c2) <= r * r;
 }
 
+// The boundary part of a placement problem (placement_problem's contract): stay on the
+// domain's side of the facet planes that cut the search region, and outside the
+// diametral balls that meet it of the subfacets among faces and the subsegments among
+// the members' edges. The margins (relative 1e-9 of the radii) keep the rounded optimum
+// off the engine's exact tests, which reject points on a plane or strictly inside a ball.
+template <class Faces>
+void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& boundary, const std::vector<TetId>& members,
+                              const Faces& faces, const Ball& pick, const Ball& globe, solver::Problem& pb,
+                              std::vector<int>& region) {
+  constexpr double kMargin = 1e-9;
+  auto meets = [&](const double* c, double r) {
+    return balls_meet(c, r, pick.centre.data(), pick.radius) && balls_meet(c, r, globe.centre.data(), globe.radius);
+  };
+  std::vector<int> planes;
+  for (const auto& [key, sides] : faces) {
+    if (boundary.in_domain(sides[0]) == boundary.in_domain(sides[1])) continue;
+    const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
+    const int f = boundary.facet_of(key.data());
+    if (f >= 0 && std::find(planes.begin(), planes.end(), f) == planes.end()) {
+      planes.push_back(f);
+      std::array<double, 3> n;
+      double d;
+      boundary.facet_plane(f, n, d);
+      const double off = n[0] * pick.centre[0] + n[1] * pick.centre[1] + n[2] * pick.centre[2] - d;
+      if (off > -pick.radius * (1 + kMargin)) region.push_back(pb.inside(pb.add_halfspace(n, d - kMargin * pick.radius)));
+    }
+    Point3 cc;
+    double r;
+    if (triangle_circumcircle(a, b, c, cc, r) && meets(cc.data(), r))
+      region.push_back(pb.outside(pb.add_ball(cc, r * (1 + kMargin))));
+  }
+  std::vector<std::pair<VertexId, VertexId>> segs;
+  for (TetId t : members) {
+    const VertexId* v = mesh.vertices(t);
+    for (const auto& e : kTetEdges) {
+      const VertexId p = std::min(v[e[0]], v[e[1]]), q = std::max(v[e[0]], v[e[1]]);
+      if (!boundary.subsegment(p, q)) continue;
+      segs.push_back({p, q});
+    }
+  }
+  std::sort(segs.begin(), segs.end());
+  segs.erase(std::unique(segs.begin(), segs.end()), segs.end());
+  for (const auto& [p, q] : segs) {
+    const double *a = mesh.point(p), *b = mesh.point(q);
+    const Point3 m = {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
+    const double r = 0.5 * dist(a, b);
+    if (meets(m.data(), r)) region.push_back(pb.outside(pb.add_ball(m, r * (1 + kMargin))));
+  }
+}
+
 Placement circumcentre_of(const PoorTet& t) { return {t.circumcentre, Branch::Circumcenter}; }
 
 class CircumcenterStrategy final : public SteinerStrategy {
@@ -128,13 +178,18 @@ class LiTengStrategy final : public SteinerStrategy {
 };
 
 // Strategies 4 and 5: the certified optimizer over the placement problem, with the
-// fallbacks of DESIGN.md section 3 when the feasible set is empty: sigma_bar halved
-// (up to three times), then no forbidden regions, then the circumcentre.
+// fallbacks of DESIGN.md section 3 when the feasible set is empty. Distance: first the
+// region without forbidden regions -- when even that is empty (the boundary's diametral
+// balls and planes, or the two balls, leave nothing) no sigma can help and the
+// circumcentre goes to the engine, which splits what it encroaches; otherwise sigma_bar
+// halved up to three times, and last that region's own optimum. Angle has no forbidden
+// regions to relax.
 class SnowGlobeStrategy final : public SteinerStrategy {
   // A torus placement needs a good point, not a tight enclosure: large leaves (1% of
   // the picking radius) and a small box budget.
   static constexpr std::uint64_t kTorusBoxBudget = 600;
   static constexpr double kTorusLeaf = 1e-2;
+  static constexpr int kRelaxations = 3;
 
  public:
   explicit SnowGlobeStrategy(PlacementObjective objective) : objective_(objective) {}
@@ -145,12 +200,14 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 
   Placement place(const StrategyContext& ctx, const PoorTet& t) override {
     RefineStats& st = ctx.stats;
-    double sigma = ctx.params.sigma_bar;
-    for (int attempt = 0; attempt < 5; ++attempt) {
-      const bool forbid = attempt < 4 && sigma > 0;
-      if (objective_ == PlacementObjective::Angle && attempt > 0) break;  // angle: no forbidden regions to relax
-      auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid);
-      if (attempt == 0) {
+    const double sigma_bar = ctx.params.sigma_bar;
+    bool torus = false;
+    // The optimum of one placement problem, or nothing (no problem, or an empty region).
+    auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
+      auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid,
+                                  std::numeric_limits<std::size_t>::max(),
+                                  ctx.params.boundary_constraints ? ctx.boundary : nullptr);
+      if (first) {
         const bool globe = snow_globe(t.p.data(), smallest_facet(t.p.data()), ctx.params.rho_bar).has_value();
         if (globe) ++st.snow_globes_built;
         else ++st.snow_globes_absent;
@@ -158,8 +215,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         if (!pp && globe) ++st.picking_empty;
         if (pp) st.forbidden_dropped += pp->forbidden_dropped;
       }
-      // No picking region, or no snow globe without the torus fallback: the circumcentre.
-      if (!pp) return circumcentre_of(t);
+      if (!pp) return std::nullopt;
+      torus = pp->torus;
       solver::SolverOptions options;
       options.torus_box_budget = kTorusBoxBudget;
       options.torus_leaf = kTorusLeaf;
@@ -173,22 +230,27 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       st.solver_seconds += r.stats.seconds;
       st.solver_sites += pp->problem.sites().size();
       st.solver_forbidden += forbid ? pp->facets : 0;
-      if (r.status == solver::SolverResult::Status::Optimal) {
-        Branch b = pp->torus ? Branch::Torus
-                   : attempt == 0 ? Branch::SnowGlobe
-                   : forbid       ? Branch::SnowGlobeRelaxed
-                                  : Branch::SnowGlobeUnforbidden;
-        return {{r.point[0], r.point[1], r.point[2]}, b};
-      }
-      if (attempt < 3) {
-        sigma *= 0.5;
-        ++st.sigma_relaxations;
-      } else if (attempt == 3) {
-        sigma = 0;
-      }
+      if (r.status != solver::SolverResult::Status::Optimal) return std::nullopt;
+      return Point3{r.point[0], r.point[1], r.point[2]};
+    };
+    const bool forbid = objective_ == PlacementObjective::Distance && sigma_bar > 0;
+    if (auto x = attempt(sigma_bar, forbid, true)) return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
+    if (!forbid) {
+      ++st.optimizer_failed;
+      return circumcentre_of(t);
     }
-    ++st.optimizer_failed;
-    return circumcentre_of(t);
+    const std::optional<Point3> free = attempt(0, false, false);
+    if (!free) {
+      ++st.optimizer_failed;
+      return circumcentre_of(t);
+    }
+    double sigma = sigma_bar;
+    for (int k = 0; k < kRelaxations; ++k) {
+      sigma *= 0.5;
+      ++st.sigma_relaxations;
+      if (auto x = attempt(sigma, true, false)) return {*x, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
+    }
+    return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
   }
 
  private:
@@ -199,7 +261,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
                                                   const PoorTet& t, PlacementObjective objective,
-                                                  double sigma_bar, bool forbid, std::size_t max_facets) {
+                                                  double sigma_bar, bool forbid, std::size_t max_facets,
+                                                  const BoundaryView* boundary) {
   const auto pick = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
   if (!pick) return std::nullopt;
   const int opp = smallest_facet(t.p.data());
@@ -321,6 +384,7 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     region.push_back(pb.inside(pb.add_ball(first.centre, first.radius)));
     region.push_back(pb.inside(pb.add_ball(second.centre, second.radius)));
   }
+  if (boundary) add_boundary_constraints(mesh, *boundary, members, faces, *pick, *globe, pb, region);
   std::vector<std::pair<double, ForbiddenRegion>> kept;
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {

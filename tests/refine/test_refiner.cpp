@@ -376,6 +376,149 @@ TEST(Refiner, SnowGlobePlacementEqualsBruteForce) {
   }
 }
 
+namespace {
+// Wraps the snow-globe strategy: for every poor tet, the placement problem with the
+// engine's boundary (no forbidden regions, so that only the boundary can empty it)
+// against an oracle that knows the box and finds the mesh's subfacets (faces with a
+// ghost across: the box's facets are axis-parallel, so no flat tets) and subsegments
+// (edges on two of the box's facets) by looking at every tet.
+class BoundaryChecking final : public sr::SteinerStrategy {
+ public:
+  BoundaryChecking(sr::Point3 box, std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), box_(box), rng_(seed) {}
+  const char* name() const noexcept override { return "boundary-checking"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const auto plain = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false);
+    const auto bounded = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false,
+                                               std::numeric_limits<std::size_t>::max(), ctx.boundary);
+    EXPECT_EQ(plain.has_value(), bounded.has_value());
+    if (plain && bounded) {
+      collect(ctx.mesh);
+      const ss::SolverResult r = ss::solve_branch_and_bound(bounded->problem);
+      if (r.status == ss::SolverResult::Status::Optimal) {
+        ++optimal;
+        constrained += bounded->problem.primitives().size() > plain->problem.primitives().size();
+        const double x[3] = {r.point[0], r.point[1], r.point[2]};
+        EXPECT_TRUE(inside_box(x, 0)) << "placement " << x[0] << " " << x[1] << " " << x[2] << " leaves the box";
+        EXPECT_FALSE(encroaches(x, -1e-12)) << "placement " << x[0] << " " << x[1] << " " << x[2] << " encroaches";
+      } else if (r.status == ss::SolverResult::Status::Infeasible) {
+        // Empty: no sampled point of the region without the boundary is inside the box
+        // and off every diametral ball.
+        const ss::Problem& pb = plain->problem;
+        if (ss::solve_branch_and_bound(pb).status == ss::SolverResult::Status::Optimal) {
+          ++emptied;
+          const ss::Primitive& ball = pb.primitives()[0];  // the first ball of the region
+          int hits = 0;
+          for (int i = 0; i < 4000 && hits < 300; ++i) {
+            ss::Vec3 y;
+            for (int k = 0; k < 3; ++k) y[k] = ball.v[k] + ball.s * rng_.uniform(-1, 1);
+            if (!pb.contains_point(y)) continue;
+            ++hits;
+            const double* yy = y.data();
+            EXPECT_TRUE(!inside_box(yy, 1e-9) || encroaches(yy, 1e-7))
+                << "the boundary emptied a region holding the admissible point " << y[0] << " " << y[1] << " " << y[2];
+          }
+        }
+      }
+    }
+    return inner_->place(ctx, t);
+  }
+  int optimal = 0, constrained = 0, emptied = 0;
+
+ private:
+  bool inside_box(const double* x, double margin) const {
+    for (int k = 0; k < 3; ++k)
+      if (!(x[k] > margin * box_[k] && x[k] < box_[k] * (1 - margin))) return false;
+    return true;
+  }
+  // Strictly inside a diametral ball by more than tol (relative to its radius).
+  bool encroaches(const double* x, double tol) const {
+    for (const auto& [c, r] : balls_) {
+      const double d = std::hypot(x[0] - c[0], x[1] - c[1], x[2] - c[2]);
+      if (d < r * (1 - tol)) return true;
+    }
+    return false;
+  }
+  void collect(const sc::Delaunay& m) {
+    balls_.clear();
+    auto on_face = [&](const double* p, int k) { return p[k] == 0 || p[k] == box_[k]; };
+    m.for_each_finite_tet([&](sc::TetId t) {
+      const sc::VertexId* v = m.vertices(t);
+      for (int f = 0; f < 4; ++f) {
+        if (!m.is_ghost(sc::tet_of(m.neighbors(t)[f]))) continue;
+        sr::Point3 c;
+        double r;
+        ASSERT_TRUE(sr::triangle_circumcircle(m.point(v[sc::kFacetVertex[f][0]]), m.point(v[sc::kFacetVertex[f][1]]),
+                                              m.point(v[sc::kFacetVertex[f][2]]), c, r));
+        balls_.push_back({c, r});
+      }
+      for (const auto& e : sr::kTetEdges) {
+        const double *a = m.point(v[e[0]]), *b = m.point(v[e[1]]);
+        int shared = 0;
+        for (int k = 0; k < 3; ++k) shared += on_face(a, k) && on_face(b, k) && a[k] == b[k];
+        if (shared < 2) continue;
+        balls_.push_back({{0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])},
+                          0.5 * std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2])});
+      }
+    });
+  }
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+  sr::Point3 box_;
+  st::Rng rng_;
+  std::vector<std::pair<sr::Point3, double>> balls_;
+};
+}  // namespace
+
+TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
+  const std::uint64_t seed = st::test_seed(22);
+  const sr::Point3 box = {1, 0.8, 0.6};
+  sc::Delaunay dt;
+  dt.insert_range(box_points(20, seed, box[0], box[1], box[2]));
+  sr::RefineParams params;
+  params.rho_bar = 1.6;
+  BoundaryChecking strategy(box, seed);
+  const sr::RefineResult r = sr::refine(dt, params, strategy);
+  ASSERT_FALSE(r.budget_exhausted);
+  std::printf("seed %llu: %d optimal placements (%d with boundary constraints), %d regions emptied by the boundary\n",
+              static_cast<unsigned long long>(seed), strategy.optimal, strategy.constrained, strategy.emptied);
+  EXPECT_GE(strategy.constrained, 20);
+  EXPECT_GE(strategy.emptied, 3);
+  EXPECT_EQ(r.quality.poor_rho, 0u);
+  EXPECT_EQ(r.quality.slivers, 0u);
+  check_inside_box(dt, box[0], box[1], box[2]);
+  // The engine rejects only the circumcentres of the strategy's last fallback.
+  EXPECT_LE(r.stats.rejected_encroaching + r.stats.rejected_outside, r.stats.optimizer_failed);
+  EXPECT_GT(r.stats.optimizer_failed, 0u);
+}
+
+TEST(Refiner, MinimumDihedralAngleBound) {
+  const std::uint64_t seed = st::test_seed(23);
+  for (sr::StrategyKind kind : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(kind == sr::StrategyKind::LiTeng ? 200 : 40, seed));
+    sr::RefineParams params;
+    params.strategy = kind;
+    params.rho_bar = 1.4;
+    params.min_dihedral_deg = 12;
+    const sr::RefineResult r = sr::refine(dt, params);
+    ASSERT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.small_dihedral, 0u);
+    EXPECT_GE(r.quality.min_dihedral_deg, 12.0) << sr::strategy_name(kind) << ", seed " << seed;
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+  }
+  // The bound is a property of the sliver-removing strategies only; circumcentres keep
+  // their slivers (and say so).
+  sc::Delaunay dt;
+  dt.insert_range(box_points(200, seed));
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::Circumcenter;
+  params.min_dihedral_deg = 12;
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_GT(r.quality.small_dihedral, 0u);
+  EXPECT_THROW(sr::refine(dt, [] { sr::RefineParams p; p.min_dihedral_deg = 75; return p; }()), std::invalid_argument);
+}
+
 // --- The constructions -----------------------------------------------------------------
 
 TEST(Construction, SnowGlobePassesThroughTheSmallestFacet) {

@@ -53,6 +53,11 @@ struct RefineParams {
   StrategyKind strategy = StrategyKind::SnowGlobeDistance;
   double rho_bar = 1.4;     // radius-edge bound: a tet with rho >= rho_bar is poor
   double sigma_bar = 0.02;  // sliver bound (volume-edge ratio) for the strategies that remove slivers (3-5)
+  // Dihedral bound in degrees for the same strategies (TetGen's -q ratio/angle): a tet
+  // with a smaller dihedral angle is a sliver too. sigma_bar alone does not bound angles
+  // (a tet with sigma = 0.06, half the regular tet's, can have a 3-degree dihedral).
+  // 0: off. The forbidden regions stay those of sigma_bar.
+  double min_dihedral_deg = 0;
   // Picking region: the ball at the circumcentre of radius R - gamma*l, or delta*R
   // when use_delta; every point of it is at least gamma*l from every vertex.
   double gamma = 1.0;
@@ -63,6 +68,10 @@ struct RefineParams {
   // the tet's circumcentre); tets with a larger circumradius are poor.
   std::function<double(const double*)> size_field;
   bool torus_fallback = true;  // strategies 4-5: the spindle-torus fallback when a tet has no snow globe
+  // Strategies 4-5: the placement stays inside the domain and outside the diametral
+  // balls of nearby subfacets and subsegments (constraints of the optimizer), instead of
+  // proposing points the engine rejects for encroaching.
+  bool boundary_constraints = true;
   std::size_t max_steiner = 5'000'000;  // insertion budget
   std::uint64_t seed = 1;               // Li–Teng's random points
   bool debug_checks = false;            // full validity check after every insertion (tests)
@@ -104,6 +113,7 @@ struct FinalQuality {
   double min_dihedral_deg = 0, max_dihedral_deg = 0;
   double max_rho = 0, min_sigma = 0, min_sigma_normalized = 0;
   std::size_t poor_rho = 0, slivers = 0;  // tets still violating rho_bar / sigma_bar
+  std::size_t small_dihedral = 0;         // tets with a dihedral angle below min_dihedral_deg
   Histogram dihedral_deg;  // 5-degree bins over [0, 180)
   Histogram rho;           // 0.1-wide bins over [0.6, 3), last bin open
   Histogram sigma_normalized;  // 0.1-wide bins over [0, 3), last bin open (sigma uses the shortest edge: it can exceed the regular tet's)

@@ -28,11 +28,30 @@ struct PoorTet {
   bool sliver = false;  // poor only for its volume-edge ratio
 };
 
+// The engine's boundary, read-only, for strategies that place points away from it
+// instead of having them rejected (snow globe: the diametral balls and the domain's
+// facet planes become constraints of the placement problem).
+class BoundaryView {
+ public:
+  virtual ~BoundaryView() = default;
+  // t is a tet of the domain (finite and not a flat boundary tet): a face between a
+  // domain tet and another tet is a subfacet. O(1).
+  virtual bool in_domain(core::TetId t) const = 0;
+  // ab is a subsegment. O(1) expected.
+  virtual bool subsegment(core::VertexId a, core::VertexId b) const = 0;
+  // The input facet the subfacet with vertices v[0..2] lies on, or -1. O(1).
+  virtual int facet_of(const core::VertexId* v) const = 0;
+  // Facet f's plane as an outward normal n (unit, rounded) and offset d: the domain is
+  // n.x < d up to rounding (the engine's test is exact). O(1).
+  virtual void facet_plane(int f, std::array<double, 3>& n, double& d) const = 0;
+};
+
 struct StrategyContext {
   const core::Delaunay& mesh;
   const RefineParams& params;
   RefineStats& stats;
   std::mt19937_64& rng;
+  const BoundaryView* boundary = nullptr;
 };
 
 struct Placement {
@@ -66,8 +85,12 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
 // plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
 // measured with l_g. max_facets keeps only that many facets, those whose planes pass
-// nearest the picking centre (tests use it to make brute force affordable). Empty when the tet has neither snow globe nor (with the fallback) a
-// meridian ball, or no picking region.
+// nearest the picking centre (tests use it to make brute force affordable). With a
+// boundary, x must also stay inside the domain's facet planes and outside the diametral
+// balls of the subfacets and subsegments among the members' faces and edges (those are
+// all that x's cavity can hold), so that the engine never rejects the point for
+// encroaching; when that leaves nothing, the strategy's fallbacks decide. Empty when the
+// tet has neither snow globe nor (with the fallback) a meridian ball, or no picking region.
 struct PlacementProblem {
   solver::Problem problem;
   bool torus = false;         // the region came from the spindle-torus fallback
@@ -78,6 +101,7 @@ enum class PlacementObjective : std::uint8_t { Distance, Angle };
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
                                                   const PoorTet& t, PlacementObjective objective,
                                                   double sigma_bar, bool forbid,
-                                                  std::size_t max_facets = std::numeric_limits<std::size_t>::max());
+                                                  std::size_t max_facets = std::numeric_limits<std::size_t>::max(),
+                                                  const BoundaryView* boundary = nullptr);
 
 }  // namespace snowglobe::refine
