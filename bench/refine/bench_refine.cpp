@@ -1,7 +1,7 @@
 // Refinement benchmark (issue 5): every strategy on the same inputs, with TetGen's -q at
 // the same radius-edge bound on the identical points in the same run, and one table.
 //
-//   bench_refine [--rho R] [--sigma S] [--only NAME] [--no-tetgen]
+//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--only NAME] [--no-tetgen]
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound; a box with a dense cluster (graded). SNOWGLOBE_BENCH_SMOKE=1 shrinks
@@ -9,7 +9,8 @@
 // Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
 // (tetgen -rq<R>), timed together from the outside, once with its default mesh
 // optimisation and once with -O0 (no post-processing, like ours). Its output is read
-// back and measured with the same quality code as ours.
+// back and measured with the same quality code as ours. The sliver-removing strategies
+// run again with the dihedral bound A (default 10 degrees), beside tetgen -q<R>/<A>.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -94,7 +95,7 @@ Row quality_row(const std::vector<double>& pts, const std::vector<std::array<std
 }
 
 // Runs tetgen on the points; false when it is not installed or fails.
-bool run_tetgen(const Input& in, double rho, bool optimise, Row& row) {
+bool run_tetgen(const Input& in, double rho, double angle, bool optimise, Row& row) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("snowglobe_bench_tetgen_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -107,7 +108,8 @@ bool run_tetgen(const Input& in, double rho, bool optimise, Row& row) {
       f << i + 1 << " " << in.xyz[3 * i] << " " << in.xyz[3 * i + 1] << " " << in.xyz[3 * i + 2] << "\n";
   }
   char q[64];
-  std::snprintf(q, sizeof q, "-rq%g", rho);
+  if (angle > 0) std::snprintf(q, sizeof q, "-rq%g/%g", rho, angle);
+  else std::snprintf(q, sizeof q, "-rq%g", rho);
   std::string refine = std::string("tetgen -Q ") + q + (in.max_volume > 0 ? "a" + std::to_string(in.max_volume) : "") +
                        (optimise ? "" : "O0") + " " + (dir / "in.1").string();
   const std::string cmd = "tetgen -Q " + node.string() + " > /dev/null 2>&1 && " + refine + " > /dev/null 2>&1";
@@ -154,59 +156,81 @@ bool run_tetgen(const Input& in, double rho, bool optimise, Row& row) {
 
 int main(int argc, char** argv) {
   const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
-  double rho = 1.4, sigma = 0.02;
+  double rho = 1.4, sigma = 0.02, angle = 10;
   std::string only;
   bool tetgen = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rho" && i + 1 < argc) rho = std::atof(argv[++i]);
     else if (a == "--sigma" && i + 1 < argc) sigma = std::atof(argv[++i]);
+    else if (a == "--min-dihedral" && i + 1 < argc) angle = std::atof(argv[++i]);
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else if (a == "--no-tetgen") tetgen = false;
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
-      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--only STRATEGY] [--no-tetgen]\n");
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--only STRATEGY] [--no-tetgen]\n");
       return 2;
     }
   }
-  std::printf("rho_bar %g, sigma_bar %g%s\n\n", rho, sigma, smoke ? " (smoke inputs)" : "");
+  std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows)%s\n\n", rho, sigma, angle,
+              smoke ? " (smoke inputs)" : "");
   std::printf("| input | method | seconds | vertices | tets | min dihedral | max dihedral | max rho | min sigma | notes |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-  const sr::StrategyKind kinds[] = {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
-                                    sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle};
+  struct Variant {
+    sr::StrategyKind kind;
+    double min_dihedral;
+  };
+  std::vector<Variant> variants;
+  for (sr::StrategyKind k : {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                             sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle})
+    variants.push_back({k, 0});
+  if (angle > 0)
+    for (sr::StrategyKind k : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle})
+      variants.push_back({k, angle});
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
-    for (sr::StrategyKind k : kinds) {
-      if (!only.empty() && only != sr::strategy_name(k)) continue;
+    for (const Variant& v : variants) {
+      if (!only.empty() && only != sr::strategy_name(v.kind)) continue;
       sc::Delaunay dt;
       const auto t0 = std::chrono::steady_clock::now();
       dt.insert_range(in.xyz);
       sr::RefineParams p;
-      p.strategy = k;
+      p.strategy = v.kind;
       p.rho_bar = rho;
       p.sigma_bar = sigma;
+      p.min_dihedral_deg = v.min_dihedral;
       p.max_volume = in.max_volume;
       const sr::RefineResult r = sr::refine(dt, p);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      Row row{in.name, sr::strategy_name(k), s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
+      char method[64];
+      std::snprintf(method, sizeof method, v.min_dihedral > 0 ? "%s, dihedral >= %g" : "%s", sr::strategy_name(v.kind),
+                    v.min_dihedral);
+      Row row{in.name, method, s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
       char note[160];
+      const bool missed = r.quality.poor_rho || r.quality.small_dihedral;
       std::snprintf(note, sizeof note, "%.0f Steiner/s%s%s", static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
-                    r.quality.poor_rho ? ", rho bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
+                    missed ? ", bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
       row.note = note;
-      if (r.quality.poor_rho || r.budget_exhausted) ++failures;
+      if (missed || r.budget_exhausted) ++failures;
       print(row);
     }
     if (tetgen) {
-      for (bool optimise : {true, false}) {
-        Row row;
-        if (run_tetgen(in, rho, optimise, row)) {
-          row.input = in.name;
-          row.method = optimise ? "tetgen -q (default optimisation)" : "tetgen -q -O0";
-          row.note = "process time incl. I/O";
-          print(row);
-        } else {
-          std::printf("| %s | tetgen | not run (not installed?) | | | | | | | |\n", in.name.c_str());
+      for (double a : {0.0, angle}) {
+        if (a == 0 && angle == 0) continue;
+        for (bool optimise : {true, false}) {
+          Row row;
+          if (run_tetgen(in, rho, a, optimise, row)) {
+            char method[64];
+            std::snprintf(method, sizeof method, "tetgen -q%g%s%s", rho, a > 0 ? ("/" + std::to_string(static_cast<int>(a))).c_str() : "",
+                          optimise ? " (default optimisation)" : " -O0");
+            row.input = in.name;
+            row.method = method;
+            row.note = "process time incl. I/O";
+            print(row);
+          } else {
+            std::printf("| %s | tetgen | not run (not installed?) | | | | | | | |\n", in.name.c_str());
+          }
         }
       }
     }
