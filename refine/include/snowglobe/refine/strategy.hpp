@@ -77,9 +77,10 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // that tests and experiments can solve it otherwise (brute force) and compare.
 //
 // The search region is the snow globe of t (or, without one and with the torus
-// fallback, the spindle torus's meridian ball towards the circumcentre) ∩ the picking
-// region. The sites are the vertices of the tets whose circumballs meet both balls (the
-// nearest vertex of any point there is among them). The potential sliver facets are the
+// fallback, the solid spindle torus of t's shortest edge) ∩ the picking region. The
+// sites are the vertices of the tets whose circumballs meet both the picking ball and
+// the globe (for the torus: its bounding ball) -- the nearest vertex of any point there
+// is among them. The potential sliver facets are the
 // faces of those tets with rho < rho_bar whose forbidden regions meet the search
 // region; with forbid they are subtracted from it (distance maximisation, strategy 4),
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
@@ -90,7 +91,7 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // balls of the subfacets and subsegments among the members' faces and edges (those are
 // all that x's cavity can hold), so that the engine never rejects the point for
 // encroaching; when that leaves nothing, the strategy's fallbacks decide. Empty when the
-// tet has neither snow globe nor (with the fallback) a meridian ball, or no picking region.
+// tet has no picking region, or no snow globe and the torus fallback is off.
 struct PlacementProblem {
   solver::Problem problem;
   bool torus = false;         // the region came from the spindle-torus fallback
