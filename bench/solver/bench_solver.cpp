@@ -126,9 +126,10 @@ const std::vector<ss::Problem>& refinement_problems() {
 }
 
 // range(0): 0 the problems without a torus, 1 the spindle-torus ones (solved with the
-// refinement's own torus options: 600 boxes, leaves of 1% of the radius).
+// refinement's own torus options: 600 boxes, leaves of 1% of the radius), 2 the same
+// with the default options (answers exact unless a torus active set stays undecided).
 void refinement_instances(benchmark::State& state) {
-  const bool torus = state.range(0) == 1;
+  const bool torus = state.range(0) >= 1;
   std::vector<const ss::Problem*> problems;
   for (const ss::Problem& p : refinement_problems())
     if (p.has_torus() == torus) problems.push_back(&p);
@@ -137,11 +138,11 @@ void refinement_instances(benchmark::State& state) {
     return;
   }
   ss::SolverOptions options;
-  if (torus) {
+  if (state.range(0) == 1) {
     options.torus_box_budget = 600;
     options.torus_leaf = 1e-2;
   }
-  std::uint64_t combos = 0, escalated = 0, solves = 0, boxes = 0;
+  std::uint64_t combos = 0, escalated = 0, solves = 0, boxes = 0, approximate = 0;
   double sites = 0, primitives = 0;
   std::size_t i = 0;
   for (auto _ : state) {
@@ -151,6 +152,7 @@ void refinement_instances(benchmark::State& state) {
     combos += r.stats.combinations;
     escalated += r.stats.escalated;
     boxes += r.stats.boxes;
+    approximate += r.approximate;
     sites += static_cast<double>(p.sites().size());
     primitives += static_cast<double>(p.primitives().size());
     ++solves;
@@ -163,11 +165,12 @@ void refinement_instances(benchmark::State& state) {
   state.counters["boxes"] = static_cast<double>(boxes) / n;
   state.counters["combinations"] = static_cast<double>(combos) / n;
   state.counters["escalated_pct"] = 100.0 * static_cast<double>(escalated) / static_cast<double>(std::max<std::uint64_t>(1, combos));
+  state.counters["approximate_pct"] = 100.0 * static_cast<double>(approximate) / n;
 }
 
 }  // namespace
 
-BENCHMARK(refinement_instances)->ArgName("torus")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(refinement_instances)->ArgName("torus")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // Arguments: sites, forbidden regions.
 BENCHMARK(run<ss::solve_pruned>)->Name("pruned")->Args({10, 2})->Args({30, 5})->Args({60, 20})

@@ -35,6 +35,8 @@ constexpr double kRel = 1e-15, kAbs = 1e-300;
 // Surface-free boxes with up to this many sites are leaves (4: 1 combination, 5: 5;
 // 4 and 6 measured slightly slower).
 constexpr std::size_t kInteriorLeafSites = 5;
+// The largest box, relative to the bounding ball's radius, searched for torus KKT points.
+constexpr double kTorusSearchScale = 1.0 / 16;
 inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
 inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
 
@@ -372,8 +374,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   std::vector<char> relevant(np, 0);  // scratch: primitives of the box's undecided conjuncts
   std::vector<char> conjunct_mark(conjunct_nodes.size(), 0);
   std::vector<int>& newly_signed = ws.newly_signed;
-  // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross are split
-  // down to torus_leaf, and the ones left bound the optimum from above.
+  // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross become
+  // leaves like the others, where interval Newton finds the torus active sets' KKT
+  // points; a box with more sites and surfaces is split down to torus_leaf, and the ones
+  // left, like leaves whose torus active sets stayed undecided, bound the optimum from
+  // above.
   const bool has_torus = problem.has_torus();
   const double torus_leaf = options.torus_leaf * bb.s;
   double unresolved_ub = -INFINITY;
@@ -646,8 +651,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // leaves of up to 3 + 3, on bench and refinement problems alike).
     const std::size_t ks = still_sites.size(), ms = still_surfaces.size();
     const bool small_sets = (ks <= 3 && ms <= 3 && ks + ms <= 4) || (ms == 0 && ks <= kInteriorLeafSites);
-    const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes >= options.torus_box_budget;
-    if (torus_crossing && !torus_leaf_reached) {
+    const bool torus_leaf_reached = size < torus_leaf || box.depth >= 80 || e.stats.boxes + e.stats.torus_search_boxes >= options.torus_box_budget;
+    // A torus search costs hundreds of boxes of its own: boxes the torus crosses become
+    // leaves only once they are small, after the cheap bounds have pruned the rest.
+    const bool torus_searchable = small_sets && size < kTorusSearchScale * bb.s;
+    if (torus_crossing && !torus_searchable && !torus_leaf_reached) {
       // fall through to the split
     } else if (torus_crossing && !small_sets) {
       // Left unresolved: whatever optimum it holds, on the torus or not, is at most ub.
@@ -655,11 +663,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       unresolved_ub = std::max(unresolved_ub, ub);
       continue;
     } else if (small_sets || size < leaf_size || box.depth >= 40 || torus_crossing) {
-      if (torus_crossing) {
-        ++e.stats.unresolved_boxes;
-        unresolved_ub = std::max(unresolved_ub, ub);
-      }
-      // Every combination of the local functions and surfaces, once per solve.
+      // Every combination of the local functions and surfaces, once per solve -- except
+      // those with a torus surface, whose solutions are searched in this leaf only.
+      e.take_torus_unresolved();
       live_nodes.clear();
       for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
         live_nodes.push_back(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]);
@@ -674,11 +680,21 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           // them, or their maxima form a line or plane, which is skipped as degenerate),
           // so they cannot be the optimum. The brute-force oracle still tries them.
           if (m.empty() && k.size() < 4) return;
-          if (first_time(k, m)) e.consider(k, m);
+          bool on_torus = false;
+          for (int j : m) on_torus |= in.torus[static_cast<std::size_t>(j)] != 0;
+          if (on_torus || first_time(k, m)) e.consider(k, m);
         });
       });
       e.set_local(nullptr);
-      continue;
+      if (!e.take_torus_unresolved()) continue;
+      if (torus_leaf_reached) {
+        // Whatever optimum the undecided torus active sets hold here is at most ub.
+        ++e.stats.unresolved_boxes;
+        unresolved_ub = std::max(unresolved_ub, ub);
+        continue;
+      }
+      // A torus active set undecided here (a nearly singular solution): split, and its
+      // children search again at their own scale.
     }
     // Split along the longest axis; the children inherit what can still matter.
     std::size_t axis = 0;

@@ -97,18 +97,21 @@ std::vector<bool> sites_missing(const Problem& p, int bound, SolverStats& stats)
 
 
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options) {
-  if (problem.has_torus()) return solve_branch_and_bound(problem, options);
   if (objective_count(problem) == 0 || bounding_ball(problem, problem.root()) < 0) return trivial(problem);
   std::vector<int> all(problem.primitives().size());
   for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
   const std::size_t n = objective_count(problem);
-  return run(problem, options, [&](auto&& visit, auto&&) {
+  SolverResult r = run(problem, options, [&](auto&& visit, auto&&) {
     std::vector<int> sites(n), K;
     for (std::size_t i = 0; i < n; ++i) sites[i] = static_cast<int>(i);
     for_each_subset(sites, 4, K, [&](const std::vector<int>& k) {
       if (!k.empty()) visit(k, all);
     });
   });
+  // A torus active set the interval Newton search left undecided (a singular solution)
+  // may hide the optimum: branch and bound, which bounds it by boxes, answers instead.
+  if (r.stats.unsupported > 0) return solve_branch_and_bound(problem, options);
+  return r;
 }
 
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) {

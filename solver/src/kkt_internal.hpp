@@ -521,6 +521,339 @@ inline int bounding_ball(const Problem& p, int node) {
   return -1;
 }
 
+// --- Active sets with a spindle-torus surface -------------------------------------------
+// The torus is quartic and the stationarity conditions raise the systems' degree to 20:
+// no closed form in Q(sqrt D) here. Each such active set instead becomes a square system
+// F(x) = 0 of three polynomial equations whose solutions contain its KKT points, solved
+// by interval Newton (Krawczyk) with bisection inside a search box. A box the Krawczyk
+// operator maps into its own interior holds exactly one solution, which the iteration
+// then encloses to a few ulps; a box on which F excludes 0, or which the operator maps
+// beside itself, holds none. A box that shrinks to `tiny` undecided -- a singular
+// solution: a tangency, a continuum of KKT points -- leaves the active set unresolved,
+// and the caller's answer approximate. Everything is evaluated in double intervals over
+// the inputs' own enclosures, so an enclosure holds the solution for the exact inputs.
+
+// Value, gradient and the gradient's derivatives of one function over an interval box.
+struct Jet {
+  DI f;
+  V3<DI> g;
+  std::array<V3<DI>, 3> h;  // h[l] = d(gradient) / dx_l
+};
+
+inline V3<DI> scaled(const DI& a, const V3<DI>& v) { return {a * v[0], a * v[1], a * v[2]}; }
+inline V3<DI> add(const V3<DI>& a, const V3<DI>& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline DI det3(const V3<DI>& a, const V3<DI>& b, const V3<DI>& c) { return dot(a, cross(b, c)); }
+inline V3<DI> axis_vector(std::size_t l, double v = 1.0) {
+  V3<DI> e{DI(0.0), DI(0.0), DI(0.0)};
+  e[l] = DI(v);
+  return e;
+}
+
+// g of primitive j over X (ball |x - c|² - r², halfspace n.x - d, torus G of problem.hpp).
+inline Jet surface_jet(const Inputs<DI>& in, std::size_t j, const V3<DI>& X) {
+  Jet J;
+  if (in.torus[j]) {
+    // G = W E² - 4 S2 (W |d|² - (d.w)²), E = |d|² - W/4, d = x - m, W = |w|².
+    const V3<DI> d = sub(X, in.TM[j]);
+    const V3<DI>& w = in.TW[j];
+    const DI W = in.TWW[j], S2 = in.TS2[j];
+    const DI dd = dot(d, d), dw = dot(d, w);
+    const DI E = dd - DI(0.25) * W;
+    J.f = W * sqr(E) - DI(4.0) * S2 * (W * dd - sqr(dw));
+    const DI a = DI(4.0) * W * E - DI(8.0) * S2 * W, b = DI(8.0) * S2 * dw;
+    J.g = {a * d[0] + b * w[0], a * d[1] + b * w[1], a * d[2] + b * w[2]};
+    const DI w8 = DI(8.0) * W, s8 = DI(8.0) * S2;
+    for (std::size_t l = 0; l < 3; ++l)
+      for (std::size_t k = 0; k < 3; ++k) J.h[l][k] = w8 * d[k] * d[l] + s8 * w[k] * w[l] + (k == l ? a : DI(0.0));
+    return J;
+  }
+  if (in.ball[j]) {
+    const V3<DI> d = sub(X, in.C[j]);
+    J.f = dot(d, d) - (dot(in.C[j], in.C[j]) - in.Cterm[j]);
+    J.g = scaled(DI(2.0), d);
+    for (std::size_t l = 0; l < 3; ++l) J.h[l] = axis_vector(l, 2.0);
+    return J;
+  }
+  J.f = dot(in.C[j], X) - in.Cterm[j];
+  J.g = in.C[j];
+  for (std::size_t l = 0; l < 3; ++l) J.h[l] = {DI(0.0), DI(0.0), DI(0.0)};
+  return J;
+}
+
+// The system of active set (K, M) -- M holding a torus -- at X: F and its Jacobian's rows.
+// k + m = 4: the k - 1 equal objective values and the m surfaces. k + m = 3: the same
+// and the stationarity condition det[v_1, v_2, v_3] = 0 of the objective directions
+// (x - p_i, or the plane normals) and the surface gradients. k = 1, m = 1: the torus,
+// and, for a site p, the plane through the axis and p (a surface of revolution's
+// normals lie in its meridian planes) with (x - p) x grad G having no component along
+// that plane's normal; for a plane objective, grad G orthogonal to two directions
+// orthogonal to its normal. False when there is no such system.
+inline bool torus_equations(const Inputs<DI>& in, const std::vector<int>& K, const std::vector<int>& M, unsigned signs,
+                            const V3<DI>& X, std::array<DI, 3>& F, std::array<V3<DI>, 3>& J) {
+  std::size_t n = 0;
+  auto push = [&](const DI& f, const V3<DI>& g) {
+    if (n < 3) F[n] = f, J[n] = g;
+    ++n;
+  };
+  const auto I0 = static_cast<std::size_t>(K[0]);
+  for (std::size_t i = 1; i < K.size(); ++i) {
+    const auto I = static_cast<std::size_t>(K[i]);
+    if (!in.planes) {
+      // |x - p_i|² - |x - p_0|² = 2 (p_0 - p_i).x + |p_i|² - |p_0|²
+      const V3<DI> g = scaled(DI(2.0), sub(in.P[I0], in.P[I]));
+      push(dot(g, X) + in.P2[I] - in.P2[I0], g);
+    } else {
+      V3<DI> g;
+      for (std::size_t k = 0; k < 3; ++k) g[k] = side(signs, i, in.N[I][k]) - side(signs, 0, in.N[I0][k]);
+      push(dot(g, X) - (side(signs, i, in.Nd[I]) - side(signs, 0, in.Nd[I0])), g);
+    }
+  }
+  Small<Jet, 3> surf;
+  int torus = -1;
+  for (int j : M) {
+    if (surf.size() == 3) return false;
+    if (in.torus[static_cast<std::size_t>(j)]) torus = static_cast<int>(surf.size());
+    surf.push_back(surface_jet(in, static_cast<std::size_t>(j), X));
+  }
+  if (torus < 0) return false;
+  for (const Jet& s : surf) push(s.f, s.g);
+  const std::size_t km = K.size() + M.size();
+  if (km == 4) return n == 3;
+  // Sites on the axis see the torus symmetrically about it: with nothing else active,
+  // the critical points form circles about the axis, of which one meridian plane holds
+  // representatives (as for one site below).
+  auto on_axis = [&](std::size_t i) {
+    const std::size_t t = static_cast<std::size_t>(M[static_cast<std::size_t>(torus)]);
+    const V3<DI> c = cross(in.TW[t], sub(in.P[i], in.TM[t]));
+    return c[0].contains(0.0) && c[1].contains(0.0) && c[2].contains(0.0);
+  };
+  auto representative_normal = [&]() {  // of one meridian plane
+    const V3<DI>& w = in.TW[static_cast<std::size_t>(M[static_cast<std::size_t>(torus)])];
+    std::size_t k = 0;
+    for (std::size_t q = 1; q < 3; ++q)
+      if (std::fabs(w[q].lo() + w[q].hi()) < std::fabs(w[k].lo() + w[k].hi())) k = q;
+    return cross(w, axis_vector(k));
+  };
+  if (km == 3 && !in.planes && K.size() == 2 && M.size() == 1 && on_axis(I0) && on_axis(static_cast<std::size_t>(K[1]))) {
+    const V3<DI> normal = representative_normal();
+    push(dot(normal, sub(X, in.TM[static_cast<std::size_t>(M[0])])), normal);
+    return n == 3;
+  }
+  if (km == 3) {
+    Small<V3<DI>, 3> v;
+    Small<std::array<V3<DI>, 3>, 3> dv;
+    for (int i : K) {
+      const auto I = static_cast<std::size_t>(i);
+      if (in.planes) {
+        v.push_back(in.N[I]);
+        dv.push_back({V3<DI>{DI(0.0), DI(0.0), DI(0.0)}, V3<DI>{DI(0.0), DI(0.0), DI(0.0)}, V3<DI>{DI(0.0), DI(0.0), DI(0.0)}});
+      } else {
+        v.push_back(sub(X, in.P[I]));
+        dv.push_back({axis_vector(0), axis_vector(1), axis_vector(2)});
+      }
+    }
+    for (const Jet& s : surf) {
+      v.push_back(s.g);
+      dv.push_back(s.h);
+    }
+    V3<DI> g;
+    for (std::size_t l = 0; l < 3; ++l)
+      g[l] = det3(dv[0][l], v[1], v[2]) + det3(v[0], dv[1][l], v[2]) + det3(v[0], v[1], dv[2][l]);
+    push(det3(v[0], v[1], v[2]), g);
+    return n == 3;
+  }
+  if (km != 2) return false;
+  const Jet& T = surf[0];
+  if (in.planes) {
+    const V3<DI>& N = in.N[I0];
+    std::size_t k = 0;  // the axis least aligned with N
+    for (std::size_t q = 1; q < 3; ++q)
+      if (std::fabs(N[q].lo() + N[q].hi()) < std::fabs(N[k].lo() + N[k].hi())) k = q;
+    const V3<DI> u1 = cross(N, axis_vector(k)), u2 = cross(N, u1);
+    for (const V3<DI>& u : {u1, u2}) push(dot(T.g, u), {dot(T.h[0], u), dot(T.h[1], u), dot(T.h[2], u)});
+    return n == 3;
+  }
+  const auto t = static_cast<std::size_t>(M[0]);
+  const V3<DI>& p = in.P[I0];
+  // The meridian plane through p; p on the axis: the critical points form circles
+  // about it, and one meridian plane's are their representatives (a circle's value is
+  // the same everywhere on it, and where only an arc is feasible its ends are solutions
+  // with one more surface).
+  const V3<DI> normal = on_axis(I0) ? representative_normal() : cross(in.TW[t], sub(p, in.TM[t]));
+  push(dot(normal, sub(X, in.TM[t])), normal);
+  const V3<DI> xp = sub(X, p);
+  V3<DI> g;
+  for (std::size_t l = 0; l < 3; ++l) g[l] = det3(axis_vector(l), T.g, normal) + det3(xp, T.h[l], normal);
+  push(det3(xp, T.g, normal), g);
+  return n == 3;
+}
+
+inline double midpoint(const DI& x) { return 0.5 * x.lo() + 0.5 * x.hi(); }
+inline double width(const DI& x) { return x.hi() - x.lo(); }
+inline double max_width(const V3<DI>& x) { return std::max({width(x[0]), width(x[1]), width(x[2])}); }
+inline bool boxes_overlap(const V3<DI>& a, const V3<DI>& b) {
+  for (std::size_t k = 0; k < 3; ++k)
+    if (a[k].hi() < b[k].lo() || b[k].hi() < a[k].lo()) return false;
+  return true;
+}
+
+// The inverse of a 3x3 double matrix (rows); false when it is singular or not finite.
+inline bool invert3(const std::array<std::array<double, 3>, 3>& a, std::array<std::array<double, 3>, 3>& inv) {
+  const double c00 = a[1][1] * a[2][2] - a[1][2] * a[2][1], c01 = a[1][2] * a[2][0] - a[1][0] * a[2][2],
+               c02 = a[1][0] * a[2][1] - a[1][1] * a[2][0];
+  const double det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
+  if (!(std::fabs(det) > 0) || !std::isfinite(det)) return false;
+  const double r = 1.0 / det;
+  inv[0] = {c00 * r, (a[0][2] * a[2][1] - a[0][1] * a[2][2]) * r, (a[0][1] * a[1][2] - a[0][2] * a[1][1]) * r};
+  inv[1] = {c01 * r, (a[0][0] * a[2][2] - a[0][2] * a[2][0]) * r, (a[0][2] * a[1][0] - a[0][0] * a[1][2]) * r};
+  inv[2] = {c02 * r, (a[0][1] * a[2][0] - a[0][0] * a[2][1]) * r, (a[0][0] * a[1][1] - a[0][1] * a[1][0]) * r};
+  for (const auto& row : inv)
+    for (double v : row)
+      if (!std::isfinite(v)) return false;
+  return true;
+}
+
+struct TorusRoots {
+  std::vector<V3<DI>> roots;  // disjoint enclosures, one solution each
+  bool unresolved = false;
+  bool excused = false;  // boxes near a singular point were dropped (krawczyk_roots)
+  std::uint64_t boxes = 0;
+};
+
+// The cube of half-width h around the point enclosure c.
+inline V3<DI> cube_around(const V3<DI>& c, double h) {
+  return {DI(c[0].lo() - h, c[0].hi() + h), DI(c[1].lo() - h, c[1].hi() + h), DI(c[2].lo() - h, c[2].hi() + h)};
+}
+inline bool box_within(const V3<DI>& x, const V3<DI>& b) {
+  for (std::size_t k = 0; k < 3; ++k)
+    if (x[k].lo() < b[k].lo() || x[k].hi() > b[k].hi()) return false;
+  return true;
+}
+
+// Every solution of sys in box (see above). sys(X, F, J) evaluates the system over X
+// and returns false when there is none. At most budget boxes are examined.
+// Boxes inside the cube of half-width `excuse` around one of the singular points (the
+// torus's tips, where its gradient vanishes and no Newton method converges: boxes pile
+// up along the surface's two sheets meeting there) are dropped, and excused set: the
+// caller bounds what those cubes may hold.
+template <class Sys>
+TorusRoots krawczyk_roots(Sys&& sys, const V3<DI>& box, double tiny, std::uint64_t budget,
+                          const std::array<V3<DI>, 2>& singular, double excuse) {
+  TorusRoots out;
+  std::array<DI, 3> F, Fm;
+  std::array<V3<DI>, 3> J, Jm;
+  // The Krawczyk operator over X: m - Y F(m) + (I - Y J(X)) (X - m), Y ~ J(m)^-1.
+  auto krawczyk = [&](const V3<DI>& X, V3<DI>& K) {
+    if (!sys(X, F, J)) return false;
+    V3<DI> m;
+    for (std::size_t k = 0; k < 3; ++k) m[k] = DI(midpoint(X[k]));
+    if (!sys(m, Fm, Jm)) return false;
+    std::array<std::array<double, 3>, 3> A, Y;
+    for (std::size_t r = 0; r < 3; ++r)
+      for (std::size_t c = 0; c < 3; ++c) A[r][c] = midpoint(Jm[r][c]);
+    if (!invert3(A, Y)) return false;
+    for (std::size_t k = 0; k < 3; ++k) {
+      DI acc = m[k];
+      for (std::size_t r = 0; r < 3; ++r) acc = acc - DI(Y[k][r]) * Fm[r];
+      for (std::size_t l = 0; l < 3; ++l) {
+        DI c(k == l ? 1.0 : 0.0);
+        for (std::size_t r = 0; r < 3; ++r) c = c - DI(Y[k][r]) * J[r][l];
+        acc = acc + c * (X[l] - m[l]);
+      }
+      K[k] = acc;
+    }
+    return true;
+  };
+  auto strictly_inside = [](const V3<DI>& K, const V3<DI>& X) {
+    for (std::size_t k = 0; k < 3; ++k)
+      if (!(K[k].lo() > X[k].lo() && K[k].hi() < X[k].hi())) return false;
+    return true;
+  };
+  // A certified box: tighten it (each step's image holds the solution) and keep it.
+  auto record = [&](V3<DI> R) {
+    for (int it = 0; it < 12; ++it) {
+      V3<DI> K;
+      if (!krawczyk(R, K)) break;
+      V3<DI> next;
+      for (std::size_t k = 0; k < 3; ++k) next[k] = DI(std::max(R[k].lo(), K[k].lo()), std::min(R[k].hi(), K[k].hi()));
+      if (!(max_width(next) < 0.5 * max_width(R))) {
+        R = next;
+        break;
+      }
+      R = next;
+    }
+    for (const V3<DI>& q : out.roots)
+      if (boxes_overlap(q, R)) return;  // unique in either box: the same solution
+    out.roots.push_back(R);
+  };
+  std::vector<V3<DI>> stack{box};
+  const double inflate_below = 1e-3 * max_width(box);
+  const std::array<V3<DI>, 2> near = {cube_around(singular[0], excuse), cube_around(singular[1], excuse)};
+  while (!stack.empty()) {
+    V3<DI> X = stack.back();
+    stack.pop_back();
+    if (box_within(X, near[0]) || box_within(X, near[1])) {
+      out.excused = true;
+      continue;
+    }
+    if (++out.boxes > budget) {
+      out.unresolved = true;
+      break;
+    }
+    if (!sys(X, F, J)) {
+      out.unresolved = true;
+      break;
+    }
+    bool excluded = false;
+    for (const DI& f : F) excluded |= f.lo() > 0 || f.hi() < 0;
+    if (excluded) continue;
+    V3<DI> K;
+    const double w0 = max_width(X);
+    if (krawczyk(X, K)) {
+      if (strictly_inside(K, X)) {
+        record(K);
+        continue;
+      }
+      bool disjoint = false;
+      for (std::size_t k = 0; k < 3; ++k) disjoint |= K[k].lo() > X[k].hi() || K[k].hi() < X[k].lo();
+      if (disjoint) continue;
+      for (std::size_t k = 0; k < 3; ++k) X[k] = DI(std::max(X[k].lo(), K[k].lo()), std::min(X[k].hi(), K[k].hi()));
+      if (w0 < inflate_below) {
+        // A solution near the box's faces is never strictly inside: try a box around it.
+        V3<DI> Z, KZ;
+        for (std::size_t k = 0; k < 3; ++k) {
+          const double pad = 0.1 * width(X[k]) + tiny;
+          Z[k] = DI(X[k].lo() - pad, X[k].hi() + pad);
+        }
+        if (krawczyk(Z, KZ) && strictly_inside(KZ, Z)) {
+          record(KZ);  // Z, which contains X, holds exactly this solution
+          continue;
+        }
+      }
+    }
+    const double w = max_width(X);
+    if (w < tiny) {
+      out.unresolved = true;
+      continue;
+    }
+    if (w < 0.7 * w0) {
+      stack.push_back(X);
+      continue;
+    }
+    std::size_t axis = 0;
+    for (std::size_t k = 1; k < 3; ++k)
+      if (width(X[k]) > width(X[axis])) axis = k;
+    // Off the middle, so that symmetric instances' solutions do not sit on the cut.
+    const double cut = X[axis].lo() + 0.4993 * width(X[axis]);
+    V3<DI> lower = X, upper = X;
+    lower[axis] = DI(X[axis].lo(), cut);
+    upper[axis] = DI(cut, X[axis].hi());
+    stack.push_back(lower);
+    stack.push_back(upper);
+  }
+  return out;
+}
+
 class Enumerator {
  public:
   Enumerator(const Problem& p, const SolverOptions& o, int bounding)
@@ -539,6 +872,21 @@ class Enumerator {
   }
 
   SolverResult finish() {
+    SolverResult r = finish_candidates();
+    // The small cubes about the torus tips the searches skipped: harmless when they
+    // cannot beat the answer (a tip is a candidate itself, so only a near tie is lost),
+    // otherwise they widen it.
+    if (excused_ub_ > -INFINITY && r.status == SolverResult::Status::Optimal) {
+      const double hi = din_.planes ? excused_ub_ : std::sqrt(excused_ub_);
+      if (hi > r.value_hi) {
+        r.value_hi = next_up(hi);
+        r.approximate = true;
+      }
+    }
+    return r;
+  }
+
+  SolverResult finish_candidates() {
     SolverResult r;
     r.stats = stats;
     if (!best_.found) return r;
@@ -550,6 +898,18 @@ class Enumerator {
     // (a few ulps): rebuilding it exactly would cost more than the whole solve.
     // (An exact optimum already built -- for an exact comparison -- costs nothing more.)
     if (!opt_.tight_answer && !best_.exact && finish_from_intervals(r)) return r;
+    if (best_.torus) {
+      // No exact form to rebuild: the enclosure answers (and when it is too wide to
+      // round from, its midpoint, flagged).
+      if (finish_from_intervals(r)) return r;
+      const V3<DI> x = to_world(*best_.point);
+      for (std::size_t k = 0; k < 3; ++k) r.point[k] = midpoint(x[k]);
+      const DI value = din_.planes ? best_.score : sqrt(best_.score);
+      r.value_lo = value.lo();
+      r.value_hi = value.hi();
+      r.approximate = true;
+      return r;
+    }
     const Exact& e = best_exact();
     r.exact_answer = true;
     const MpfrInterval sd = sqrt(MpfrInterval(e.D, 256));
@@ -567,6 +927,14 @@ class Enumerator {
   }
 
   mutable SolverStats stats;  // const queries count their precision use too
+
+  // Whether an active set with a torus surface was left unresolved since the last call
+  // (torus_combination), and the flag cleared.
+  bool take_torus_unresolved() {
+    const bool u = torus_unresolved_;
+    torus_unresolved_ = false;
+    return u;
+  }
 
   // A certain lower bound on the optimal score so far (t² for sites, t for planes), or
   // -infinity before any feasible candidate.
@@ -613,11 +981,9 @@ class Enumerator {
           ++stats.decided_in_double;
           return;
         }
-    // A torus surface in the active set: no closed form here; branch and bound bounds
-    // the optimum there by refining the boxes the surface crosses.
     for (int j : M)
       if (din_.torus[static_cast<std::size_t>(j)]) {
-        ++stats.unsupported;
+        torus_combination(K, M, signs);
         return;
       }
     if (!opt_.exact_only && try_intervals(K, M, signs)) {
@@ -770,14 +1136,13 @@ class Enumerator {
     return x;
   }
   // Sum over the active surfaces of the unit normal towards the side the region takes
-  // there (the side with which the formula holds, the other signs as at x); torus
-  // surfaces, and surfaces with the region on both sides, contribute nothing.
+  // there (the side with which the formula holds, the other signs as at x); surfaces
+  // with the region on both sides contribute nothing.
   V3<double> inward_direction(const Vec3& x, const std::vector<int>& M) const {
     std::vector<int> sg = point_signs(x, M);
     V3<double> d{0, 0, 0};
     for (int j : M) {
       const auto J = static_cast<std::size_t>(j);
-      if (din_.torus[J]) continue;
       sg[J] = -1;
       const bool inside_ok = pr_.contains(sg);
       sg[J] = 1;
@@ -787,7 +1152,17 @@ class Enumerator {
       const Primitive& q = pr_.primitives()[J];
       const double side = outside_ok ? 1.0 : -1.0;  // g increases outwards
       V3<double> g{};
-      for (std::size_t k = 0; k < 3; ++k) g[k] = q.kind == Primitive::Kind::Ball ? x[k] - q.v[k] : q.v[k];
+      if (q.kind == Primitive::Kind::Torus) {
+        // grad G = (4 W E - 8 S2 W) d + 8 S2 (d.w) w (torus_equations)
+        V3<double> u, w;  // u = x - m
+        for (std::size_t k = 0; k < 3; ++k) u[k] = x[k] - 0.5 * (q.v[k] + q.w[k]), w[k] = q.w[k] - q.v[k];
+        const double W = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], S2 = q.s * q.s - 0.25 * W;
+        const double uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2], uw = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+        const double a = 4 * W * (uu - 0.25 * W) - 8 * S2 * W, b = 8 * S2 * uw;
+        for (std::size_t k = 0; k < 3; ++k) g[k] = a * u[k] + b * w[k];
+      } else {
+        for (std::size_t k = 0; k < 3; ++k) g[k] = q.kind == Primitive::Kind::Ball ? x[k] - q.v[k] : q.v[k];
+      }
       const double len = std::hypot(g[0], g[1], g[2]);
       if (len > 0)
         for (std::size_t k = 0; k < 3; ++k) d[k] += side * g[k] / len;
@@ -974,6 +1349,7 @@ class Enumerator {
     std::optional<V3<DI>> point;  // the interval candidate, when the intervals decided it
     bool tie = false;
     int completion = -1;  // solve_linear's completion for a rank-deficient active set
+    bool torus = false;   // an interval Newton solution: point only, no exact form
   };
 
   // All decisions in double intervals; false when any is unknown.
@@ -1132,7 +1508,10 @@ class Enumerator {
       int cmp;
       if (score_i.lo() > best_.score.hi()) cmp = 1;
       else if (score_i.hi() < best_.score.lo()) cmp = -1;
-      else {
+      else if (best_.torus) {
+        widen_tie(score_i);  // no exact form to compare with
+        continue;
+      } else {
         ++stats.exact_comparisons;
         const auto [bu, bv] = score_exact(best_exact(), best_.K, best_.signs);
         cmp = sign_two_roots(tu - bu, tv, x.D, -bv, best_exact().D);
@@ -1148,6 +1527,134 @@ class Enumerator {
     }
   }
 
+  // An upper bound on the objective's score over the box X (local frame): the smallest
+  // over the functions of their largest value there.
+  double score_upper_bound(const V3<DI>& X) const {
+    double ub = INFINITY;
+    if (!din_.planes) {
+      for (std::size_t i = 0; i < din_.P.size(); ++i) ub = std::min(ub, dot(sub(X, din_.P[i]), sub(X, din_.P[i])).hi());
+    } else {
+      for (std::size_t i = 0; i < din_.N.size(); ++i) {
+        const DI a = dot(din_.N[i], X) - din_.Nd[i];
+        ub = std::min(ub, std::max(std::fabs(a.lo()), std::fabs(a.hi())));
+      }
+    }
+    return ub;
+  }
+
+  // A feasible candidate whose score the intervals cannot order against the best one's
+  // (and that no exact comparison can settle, a torus solution being on one side): the
+  // optimum's value is the larger of the two, so the enclosure becomes the hull of the
+  // larger bounds, and the answer a tie.
+  void widen_tie(const DI& score) {
+    best_.score = DI(std::max(best_.score.lo(), score.lo()), std::max(best_.score.hi(), score.hi()));
+    best_.tie = true;
+  }
+
+  // An active set with a torus surface: its KKT points by interval Newton (above) in the
+  // leaf box (widened a little: solutions on its faces are found again from the
+  // neighbouring leaf, and dropped as duplicates) or, without one, in the bounding
+  // ball's box; each decided in double intervals like try_intervals' candidates. Any
+  // undecided step sets torus_unresolved_.
+  // In a leaf the search stops at a millionth of the leaf (a solution that needs more is
+  // singular or nearly so: the leaf is split and searched again, down to torus_leaf);
+  // without one, at 1e-12 of the bounding ball.
+  void torus_combination(const std::vector<int>& K, const std::vector<int>& M, unsigned signs) {
+    const double R = local_bound_.radius;
+    double tiny = 1e-12 * R;
+    V3<DI> box;
+    double excuse = 1e-3 * R;
+    if (local_) {
+      const double size = std::max({local_->hi[0] - local_->lo[0], local_->hi[1] - local_->lo[1], local_->hi[2] - local_->lo[2]});
+      tiny = std::max(tiny, 1e-6 * size);
+      excuse = std::min(excuse, 1e-3 * size);
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double pad = 1e-6 * (local_->hi[k] - local_->lo[k]) + tiny;
+        box[k] = DI(local_->lo[k] - pad, local_->hi[k] + pad) - DI(origin_[k]);
+      }
+    } else {
+      for (std::size_t k = 0; k < 3; ++k) box[k] = DI(-R, R);
+    }
+    std::size_t t = 0;
+    for (int j : M)
+      if (din_.torus[static_cast<std::size_t>(j)]) t = static_cast<std::size_t>(j);
+    const V3<DI> half = scaled(DI(0.5), din_.TW[t]);
+    const std::array<V3<DI>, 2> tips = {sub(din_.TM[t], half), add(din_.TM[t], half)};
+    TorusRoots found = krawczyk_roots(
+        [&](const V3<DI>& X, std::array<DI, 3>& F, std::array<V3<DI>, 3>& J) {
+          return torus_equations(din_, K, M, signs, X, F, J);
+        },
+        box, tiny, local_ ? kTorusLeafSearchBoxes : kTorusSearchBoxes, tips, excuse);
+    bool unresolved = found.unresolved;
+    if (found.excused)
+      for (const V3<DI>& tip : tips) excused_ub_ = std::max(excused_ub_, score_upper_bound(cube_around(tip, excuse)));
+    stats.torus_search_boxes += found.boxes;
+    stats.candidates += found.roots.size();
+    // The tips are singular points of the surface, where an optimum needs no KKT
+    // conditions: candidates of every (one function, the torus) active set.
+    const std::size_t roots = found.roots.size();
+    if (K.size() == 1 && M.size() == 1)
+      for (const V3<DI>& tip : tips) found.roots.push_back(tip);
+    for (std::size_t c = 0; c < found.roots.size(); ++c) {
+      const V3<DI>& x = found.roots[c];
+      // The solid's surface is G = 0 where E >= 0; G vanishes inside it too (E < 0).
+      const V3<DI> d = sub(x, din_.TM[t]);
+      const Sgn e = c >= roots ? Sgn::Zero : sgn(dot(d, d) - DI(0.25) * din_.TWW[t]);
+      if (e == Sgn::Neg) continue;
+      if (e == Sgn::Unknown) {
+        unresolved = true;
+        continue;
+      }
+      const DI score = score_interval(x, K, signs);
+      if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
+      Sgn keep;
+      if (local_ && !din_.planes && inside(to_world(x), *local_)) {
+        keep = local_decision(x, K, M, score);
+      } else {
+        keep = minimal_interval(x, K, score);
+        if (keep == Sgn::Pos) {
+          bool unknown = false;
+          const bool feasible = holds_memo([&](int j) {
+            if (std::find(M.begin(), M.end(), j) != M.end()) return 0;  // on it
+            const Sgn sg = interval_sign(static_cast<std::size_t>(j), x);
+            if (sg == Sgn::Unknown || sg == Sgn::Zero) {
+              unknown = true;
+              return 1;
+            }
+            return as_int(sg);
+          });
+          keep = unknown ? Sgn::Unknown : (feasible ? Sgn::Pos : Sgn::Neg);
+        }
+      }
+      if (keep == Sgn::Unknown) {
+        // A tip often lies on other surfaces too (in refinement it is a site, and
+        // forbidden regions' spheres pass through it): what it may score is bounded.
+        if (c >= roots) excused_ub_ = std::max(excused_ub_, score.hi());
+        else unresolved = true;
+      }
+      if (keep != Sgn::Pos) continue;
+      bool seen = false;
+      for (const TorusSolution& q : torus_solutions_)
+        seen |= q.signs == signs && q.K == K && q.M == M && boxes_overlap(q.x, x);
+      if (seen) continue;
+      torus_solutions_.push_back({K, M, signs, x});
+      ++stats.feasible;
+      if (!best_.found || score.lo() > best_.score.hi()) {
+        set_best(K, M, signs, 0, score, std::nullopt);
+        best_.point = x;
+        best_.torus = true;
+      } else if (score.hi() >= best_.score.lo()) {
+        widen_tie(score);
+      }
+    }
+    if (unresolved) {
+      ++stats.unsupported;
+      torus_unresolved_ = true;
+    } else {
+      ++stats.decided_in_double;
+    }
+  }
+
   void set_best(const std::vector<int>& K, const std::vector<int>& M, unsigned signs, int branch, DI score,
                 std::optional<Exact> e, int completion = -1) {
     best_.completion = completion;
@@ -1160,6 +1667,7 @@ class Enumerator {
     best_.exact = std::move(e);
     best_.point.reset();
     best_.tie = false;
+    best_.torus = false;
   }
 
   const Exact& best_exact() {
@@ -1213,6 +1721,18 @@ class Enumerator {
   Best best_;
   double floor_ = -INFINITY;
   const LocalBox* local_ = nullptr;
+  // Torus active sets: the interval Newton search's box budget, the solutions accepted
+  // (a leaf's neighbour finds those on their common face again), and whether any step
+  // was left undecided since take_torus_unresolved.
+  static constexpr std::uint64_t kTorusSearchBoxes = 20000, kTorusLeafSearchBoxes = 600;
+  struct TorusSolution {
+    std::vector<int> K, M;
+    unsigned signs;
+    V3<DI> x;
+  };
+  std::vector<TorusSolution> torus_solutions_;
+  bool torus_unresolved_ = false;
+  double excused_ub_ = -INFINITY;  // what the cubes about the torus tips the searches skipped may score
   std::vector<int> signs_;  // scratch
   mutable std::vector<signed char> memo_;  // holds_memo's: 2 = not yet computed
 };

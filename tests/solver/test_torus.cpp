@@ -1,10 +1,15 @@
 // Spindle-torus constraints (issue 4): the exact membership test against the angle
-// definition, analytic optima, the torus left inactive, infeasible and random instances
-// against dense sampling — the answer's enclosure must hold every sampled value, and
-// the answer's point must be feasible (checked exactly) with a value inside it.
+// definition, analytic optima on the torus surface (a continuum, off-axis sites),
+// branch and bound against brute force (each solving the torus active sets by interval
+// Newton, in leaf boxes and in the whole bounding box), the torus left inactive,
+// infeasible and random instances against dense sampling — the answer's enclosure must
+// hold every sampled value, and the answer's point must be feasible (checked exactly)
+// with a value inside it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <snowglobe/solver/kkt_enumerator.hpp>
 #include <snowglobe/solver/problem_io.hpp>
@@ -74,7 +79,7 @@ TEST(Torus, MembershipIsTheAngleLocus) {
 
 TEST(Torus, FarthestPointFromTheAxisMidpoint) {
   // A site at the midpoint of ab: every point of the torus's equator circle, at s + r,
-  // is optimal — a continuum on the torus surface, the hardest case for the boxes.
+  // is optimal -- a continuum on the torus surface, answered by one representative.
   ss::Problem p;
   p.add_site({0, 0, 0});
   const double r = 1.4, s = std::sqrt(r * r - 0.25);
@@ -84,12 +89,94 @@ TEST(Torus, FarthestPointFromTheAxisMidpoint) {
   for (auto solve : {ss::solve_branch_and_bound, ss::solve_brute_force, ss::solve_pruned}) {
     const ss::SolverResult res = solve(p, {});
     check_answer(p, res);
-    EXPECT_TRUE(res.approximate);
+    EXPECT_FALSE(res.approximate);
+    EXPECT_FALSE(res.exact_answer);  // interval Newton: no exact form
     EXPECT_LE(res.value_lo, s + r);
     EXPECT_GE(res.value_hi, s + r);
-    EXPECT_LT(res.value_hi - res.value_lo, 0.05 * (s + r));
-    EXPECT_GT(res.stats.unsupported, 0u);
+    EXPECT_LT(res.value_hi - res.value_lo, 1e-12 * (s + r));
+    EXPECT_EQ(res.active_primitives, std::vector<int>{torus});
   }
+}
+
+TEST(Torus, FarthestPointFromAnOffAxisSite) {
+  // The farthest point of the union of balls of radius r centred on the circle C
+  // (radius s about the axis, in the bisector plane) from p: |p - c| + r for the point c
+  // of C farthest from p, i.e. sqrt(h² + (q + s)²) + r with h, q p's axial and radial
+  // offsets from the midpoint. A k = 1 stationary point on the torus.
+  for (const ss::Vec3 p0 : {ss::Vec3{0.2, 0.3, 0.0}, ss::Vec3{-0.1, 0.05, 0.4}, ss::Vec3{0.3, -0.2, -0.25}}) {
+    ss::Problem p;
+    p.add_site(p0);
+    const double r = 0.9, s = std::sqrt(r * r - 0.25);
+    const int ball = p.add_ball({0, 0, 0}, 4.0);
+    const int torus = p.add_spindle_torus({-0.5, 0, 0}, {0.5, 0, 0}, r);
+    p.set_feasible_region(p.all_of({p.inside(ball), p.inside(torus)}));
+    const double h = p0[0], q = std::hypot(p0[1], p0[2]);
+    const double expected = std::sqrt(h * h + (q + s) * (q + s)) + r;
+    for (auto solve : {ss::solve_branch_and_bound, ss::solve_brute_force}) {
+      const ss::SolverResult res = solve(p, {});
+      check_answer(p, res);
+      EXPECT_FALSE(res.approximate);
+      EXPECT_LE(res.value_lo, expected * (1 + 1e-14));
+      EXPECT_GE(res.value_hi, expected * (1 - 1e-14));
+      EXPECT_LT(res.value_hi - res.value_lo, 1e-12 * expected);
+    }
+  }
+}
+
+TEST(Torus, BranchAndBoundEqualsBruteForce) {
+  // Random sites, a picking-like ball, the torus inside or outside, and forbidden-like
+  // pieces (outside a ball, a halfspace): every shape of torus active set, with the
+  // interval Newton search in leaf boxes (branch and bound) and in the whole bounding
+  // box (brute force). Weighted-plane objectives too.
+  st::Rng rng(st::test_seed(43));
+  const long instances = st::scaled(60);
+  int compared = 0, approximate = 0, on_torus = 0, fell_back = 0;
+  for (long inst = 0; inst < instances; ++inst) {
+    ss::Problem p;
+    const bool planes = inst % 5 == 4;
+    const int n = static_cast<int>(rng.integer(2, 5));
+    for (int i = 0; i < n; ++i) {
+      if (planes) {
+        const double th = rng.uniform(0, 6.28), ph = rng.uniform(-1.5, 1.5);
+        p.add_weighted_plane({std::cos(th) * std::cos(ph), std::sin(th) * std::cos(ph), std::sin(ph)}, rng.uniform(-0.5, 0.5),
+                             rng.uniform(0.5, 2.0));
+      } else {
+        p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+      }
+    }
+    const ss::Vec3 a{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+    const ss::Vec3 b{rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)};
+    const double l = std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    const int ball = p.add_ball({rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)}, rng.uniform(0.4, 1.0));
+    const int torus = p.add_spindle_torus(a, b, l * rng.uniform(0.55, 1.5));
+    std::vector<int> region{p.inside(ball), inst % 3 == 2 ? p.outside(torus) : p.inside(torus)};
+    if (inst % 2 == 1) {
+      region.push_back(p.outside(p.add_ball({rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)},
+                                            rng.uniform(0.1, 0.4))));
+    }
+    if (inst % 4 == 3) {
+      const double th = rng.uniform(0, 6.28);
+      region.push_back(p.inside(p.add_halfspace({std::cos(th), std::sin(th), 0.3}, rng.uniform(-0.1, 0.3))));
+    }
+    p.set_feasible_region(p.all_of(region));
+    const ss::SolverResult fast = ss::solve_branch_and_bound(p), brute = ss::solve_brute_force(p);
+    ASSERT_EQ(fast.status, brute.status) << "instance " << inst;
+    if (fast.status != Status::Optimal) continue;
+    ++compared;
+    fell_back += brute.stats.boxes > 0;  // brute force handed an undecided torus active set to branch and bound
+    approximate += fast.approximate || brute.approximate;
+    on_torus += std::find(fast.active_primitives.begin(), fast.active_primitives.end(), torus) != fast.active_primitives.end();
+    EXPECT_LE(fast.value_lo, brute.value_hi) << "instance " << inst;
+    EXPECT_LE(brute.value_lo, fast.value_hi) << "instance " << inst;
+    EXPECT_TRUE(p.contains_point(fast.point)) << "instance " << inst;
+    EXPECT_TRUE(p.contains_point(brute.point)) << "instance " << inst;
+  }
+  std::printf("seed %llu: %d instances compared, %d optima on the torus, %d approximate, %d brute force answers by branch and bound\n",
+              static_cast<unsigned long long>(st::test_seed(43)), compared, on_torus, approximate, fell_back);
+  EXPECT_LE(fell_back, compared / 10);
+  EXPECT_GE(compared, instances / 2);
+  EXPECT_GE(on_torus, compared / 5);
+  EXPECT_LE(approximate, compared / 10);
 }
 
 TEST(Torus, InactiveTorusChangesNothing) {

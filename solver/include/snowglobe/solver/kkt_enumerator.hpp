@@ -38,15 +38,17 @@ struct SolverStats {
   std::uint64_t pruned_surfaces = 0;    // surfaces dropped for not meeting the bounding ball
   std::uint64_t pruned_sites = 0;       // site sets dropped: their Voronoi features miss the bounding ball
   std::uint64_t boxes = 0;              // branch and bound: boxes examined
-  std::uint64_t unsupported = 0;        // active sets with a torus surface (no closed form: bounded by boxes)
-  std::uint64_t unresolved_boxes = 0;   // smallest boxes a torus surface still crosses
+  std::uint64_t unsupported = 0;        // active sets with a torus surface the interval Newton search left undecided
+  std::uint64_t torus_search_boxes = 0; // boxes that search examined (torus active sets have no closed form)
+  std::uint64_t unresolved_boxes = 0;   // boxes left with an undecided torus active set (they bound the optimum)
   double seconds = 0;
 };
 
 struct SolverOptions {
   bool exact_only = false;  // skip the double-interval filter (tests compare both)
-  // With a torus: boxes examined before the ones the torus surface still crosses are
-  // left unresolved (they widen the value enclosure; the answer stays certified).
+  // With a torus: boxes examined (branch and bound's and the torus searches') before
+  // the ones with an undecided torus active set are left unresolved (they widen the
+  // value enclosure; the answer stays certified).
   std::uint64_t torus_box_budget = 400000;
   // ... and the size, relative to the bounding ball's radius, below which such a box
   // is no longer split.
@@ -82,17 +84,23 @@ struct SolverResult {
   // Whether point and value come from the exact optimum (rounded point, enclosure a few
   // ulps wide) rather than from the double intervals' enclosure of it.
   bool exact_answer = false;
-  // With a torus: the optimum may lie on the torus surface, where the answer comes from
-  // boxes rather than a KKT point. value_lo/hi still enclose the optimal value, the point is
-  // feasible (checked exactly) with F(point) >= value_lo, and the active set is empty.
-  // The width follows SolverOptions::torus_leaf and torus_box_budget.
+  // With a torus: active sets with the torus surface have no closed form; interval
+  // Newton encloses their KKT points (to a few ulps, but not exactly: such an answer
+  // is never exact_answer, and ties with it are not decided exactly but flagged, the
+  // enclosure covering both). Where that search stays undecided (singular solutions:
+  // tangencies, continua off a symmetry), the optimum may lie in boxes rather than at a
+  // KKT point: approximate is set, value_lo/hi still enclose the optimal value, the
+  // point is feasible (checked exactly) with F(point) >= value_lo, and the active set
+  // may be empty. The width follows SolverOptions::torus_leaf and torus_box_budget.
   bool approximate = false;
   SolverStats stats;
 };
 
 // Tries every combination of <= 4 active functions and surfaces. Exact; O(C(n + m, 4))
-// candidates for n sites and m primitives. Problems with a spindle torus go to
-// solve_branch_and_bound (so do they in solve_pruned).
+// candidates for n sites and m primitives. Active sets with a torus surface are solved
+// by interval Newton in the bounding ball's box; when one stays undecided, the answer
+// is solve_branch_and_bound's. (solve_pruned hands problems with a torus to
+// solve_branch_and_bound.)
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options = {});
 
 // The production path, same answer: active site sets restricted to the faces of the

@@ -54,10 +54,10 @@ class Problem {
   // (a, b, x) has circumradius below r. With m the midpoint, w = b - a, d = x - m,
   // E = |d|² - |w|²/4 and s² = r² - |w|²/4, inside means E < 2 s dist(x, axis), i.e.
   // E < 0 or |w|² E² - 4 s² (|w|² |d|² - (d.w)²) < 0. Requires a != b and r > |ab| / 2
-  // (exactly); throws std::invalid_argument otherwise. Only branch and bound handles it
-  // (the other enumerators delegate): the KKT systems with the torus active have no
-  // closed form here, so boxes the torus surface crosses are refined to a small size and
-  // bound the optimum (SolverResult::approximate).
+  // (exactly); throws std::invalid_argument otherwise. The KKT systems with the torus
+  // active have no closed form: interval Newton encloses their solutions, and boxes
+  // where it cannot decide bound the optimum (SolverResult::approximate). The pruned
+  // enumerator hands torus problems to branch and bound.
   int add_spindle_torus(const Vec3& a, const Vec3& b, double radius);
   bool has_torus() const noexcept;
   // Formula nodes; set_feasible_region names the root (default: no constraint).
