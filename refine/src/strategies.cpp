@@ -201,7 +201,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   Placement place(const StrategyContext& ctx, const PoorTet& t) override {
     RefineStats& st = ctx.stats;
     const double sigma_bar = ctx.params.sigma_bar;
-    bool torus = false;
+    bool torus = false, no_problem = false;
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
       auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid,
@@ -215,7 +215,10 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         if (!pp && globe) ++st.picking_empty;
         if (pp) st.forbidden_dropped += pp->forbidden_dropped;
       }
-      if (!pp) return std::nullopt;
+      if (!pp) {
+        no_problem = true;
+        return std::nullopt;
+      }
       torus = pp->torus;
       solver::SolverOptions options;
       options.torus_box_budget = kTorusBoxBudget;
@@ -229,12 +232,14 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       st.solver_exact_signs += r.stats.exact_signs;
       st.solver_seconds += r.stats.seconds;
       st.solver_sites += pp->problem.sites().size();
-      st.solver_forbidden += forbid ? pp->facets : 0;
+      st.solver_forbidden += forbid || objective_ == PlacementObjective::Angle ? pp->facets : 0;
       if (r.status != solver::SolverResult::Status::Optimal) return std::nullopt;
       return Point3{r.point[0], r.point[1], r.point[2]};
     };
     const bool forbid = objective_ == PlacementObjective::Distance && sigma_bar > 0;
     if (auto x = attempt(sigma_bar, forbid, true)) return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
+    // No picking region, or no snow globe without the torus fallback: the circumcentre.
+    if (no_problem) return circumcentre_of(t);
     if (!forbid) {
       ++st.optimizer_failed;
       return circumcentre_of(t);
