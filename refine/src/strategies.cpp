@@ -212,7 +212,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         if (globe) ++st.snow_globes_built;
         else ++st.snow_globes_absent;
         if (pp && pp->torus) ++st.torus_fallbacks;
-        if (!pp && globe) ++st.picking_empty;
+        if (!pp && !picking_region(t.p.data(), ctx.params.gamma, ctx.params.use_delta, ctx.params.delta)) ++st.picking_empty;
         if (pp) st.forbidden_dropped += pp->forbidden_dropped;
       }
       if (!pp) {

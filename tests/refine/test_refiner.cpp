@@ -486,8 +486,9 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   EXPECT_EQ(r.quality.poor_rho, 0u);
   EXPECT_EQ(r.quality.slivers, 0u);
   check_inside_box(dt, box[0], box[1], box[2]);
-  // The engine rejects only the circumcentres of the strategy's last fallback.
-  EXPECT_LE(r.stats.rejected_encroaching + r.stats.rejected_outside, r.stats.optimizer_failed);
+  // The engine rejects only circumcentres: the strategy's last fallback, and tets
+  // without a picking region.
+  EXPECT_LE(r.stats.rejected_encroaching + r.stats.rejected_outside, r.stats.optimizer_failed + r.stats.picking_empty);
   EXPECT_GT(r.stats.optimizer_failed, 0u);
 }
 
