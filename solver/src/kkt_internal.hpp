@@ -1375,30 +1375,9 @@ class Enumerator {
       // whatever its feasibility: drop it before any decision that might need exactness.
       const DI score = score_interval(x, K, signs);
       if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
-      if (local_ && !din_.planes && inside(to_world(x), *local_)) {
-        const Sgn keep_it = local_decision(x, K, M, score);
-        if (keep_it == Sgn::Unknown) return false;
-        if (keep_it == Sgn::Pos) keep.push_back({static_cast<int>(b), score, x});
-        continue;
-      }
-      // Minimality next: most candidates are nearer some other function, a cheap rejection.
-      const Sgn minimal = minimal_interval(x, K, score);
-      if (minimal == Sgn::Unknown) return false;
-      if (minimal == Sgn::Neg) continue;
-      // Feasibility with the signs the formula asks for (short circuits), in intervals:
-      // an undecided one escalates, whether or not the answer would have needed it.
-      bool unknown = false;
-      const bool feasible = holds_memo([&](int j) {
-        if (std::find(M.begin(), M.end(), j) != M.end()) return 0;  // on it
-        const Sgn sg = interval_sign(static_cast<std::size_t>(j), x);
-        if (sg == Sgn::Unknown || sg == Sgn::Zero) {
-          unknown = true;
-          return 1;
-        }
-        return as_int(sg);
-      });
-      if (unknown) return false;
-      if (feasible) keep.push_back({static_cast<int>(b), score, x});
+      const Sgn decision = interval_decision(x, K, M, score);
+      if (decision == Sgn::Unknown) return false;
+      if (decision == Sgn::Pos) keep.push_back({static_cast<int>(b), score, x});
     }
     auto overlap = [](const DI& a, const DI& b) { return a.lo() <= b.hi() && a.hi() >= b.lo(); };
     for (std::size_t i = 0; i < keep.size(); ++i) {  // too close to call: exact comparison
@@ -1415,6 +1394,30 @@ class Enumerator {
       }
     }
     return true;
+  }
+
+  // Whether the candidate x of (K, M) with this score is minimal and feasible, in double
+  // intervals: Pos keep, Neg drop, Unknown when they cannot tell. Inside the local box
+  // the box's own sites and surfaces decide (local_decision); elsewhere minimality
+  // first (most candidates are nearer some other function, a cheap rejection), then
+  // feasibility with the signs the formula asks for (short circuits) -- an undecided
+  // one is Unknown whether or not the answer would have needed it.
+  Sgn interval_decision(const V3<DI>& x, const std::vector<int>& K, const std::vector<int>& M, const DI& score) {
+    if (local_ && !din_.planes && inside(to_world(x), *local_)) return local_decision(x, K, M, score);
+    const Sgn minimal = minimal_interval(x, K, score);
+    if (minimal != Sgn::Pos) return minimal;
+    bool unknown = false;
+    const bool feasible = holds_memo([&](int j) {
+      if (std::find(M.begin(), M.end(), j) != M.end()) return 0;  // on it
+      const Sgn sg = interval_sign(static_cast<std::size_t>(j), x);
+      if (sg == Sgn::Unknown || sg == Sgn::Zero) {
+        unknown = true;
+        return 1;
+      }
+      return as_int(sg);
+    });
+    if (unknown) return Sgn::Unknown;
+    return feasible ? Sgn::Pos : Sgn::Neg;
   }
 
   static bool inside(const V3<DI>& x, const LocalBox& b) {
@@ -1607,25 +1610,7 @@ class Enumerator {
       }
       const DI score = score_interval(x, K, signs);
       if (score.hi() < floor_ || (best_.found && score.hi() < best_.score.lo())) continue;
-      Sgn keep;
-      if (local_ && !din_.planes && inside(to_world(x), *local_)) {
-        keep = local_decision(x, K, M, score);
-      } else {
-        keep = minimal_interval(x, K, score);
-        if (keep == Sgn::Pos) {
-          bool unknown = false;
-          const bool feasible = holds_memo([&](int j) {
-            if (std::find(M.begin(), M.end(), j) != M.end()) return 0;  // on it
-            const Sgn sg = interval_sign(static_cast<std::size_t>(j), x);
-            if (sg == Sgn::Unknown || sg == Sgn::Zero) {
-              unknown = true;
-              return 1;
-            }
-            return as_int(sg);
-          });
-          keep = unknown ? Sgn::Unknown : (feasible ? Sgn::Pos : Sgn::Neg);
-        }
-      }
+      const Sgn keep = interval_decision(x, K, M, score);
       if (keep == Sgn::Unknown) {
         // A tip often lies on other surfaces too (in refinement it is a site, and
         // forbidden regions' spheres pass through it): what it may score is bounded.
