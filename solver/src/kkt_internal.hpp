@@ -529,8 +529,9 @@ inline int bounding_ball(const Problem& p, int node) {
 // operator maps into its own interior holds exactly one solution, which the iteration
 // then encloses to a few ulps; a box on which F excludes 0, or which the operator maps
 // beside itself, holds none. A box that shrinks to `tiny` undecided -- a singular
-// solution: a tangency, a continuum of KKT points -- leaves the active set unresolved,
-// and the caller's answer approximate. Everything is evaluated in double intervals over
+// solution: a tangency, a continuum of KKT points -- leaves the active set unresolved:
+// branch and bound splits its leaf, and where that ends, the box bounds the answer,
+// which is then approximate. Everything is evaluated in double intervals over
 // the inputs' own enclosures, so an enclosure holds the solution for the exact inputs.
 
 // Value, gradient and the gradient's derivatives of one function over an interval box.
