@@ -185,9 +185,12 @@ class LiTengStrategy final : public SteinerStrategy {
 // halved up to three times, and last that region's own optimum. Angle has no forbidden
 // regions to relax.
 class SnowGlobeStrategy final : public SteinerStrategy {
-  // A torus placement needs a good point, not a tight enclosure: large leaves (1% of
-  // the picking radius) and a small box budget.
-  static constexpr std::uint64_t kTorusBoxBudget = 600;
+  // A torus placement needs a good point, not a tight enclosure (it only has to land
+  // inside the torus for the next round to get a snow globe): large leaves (1% of the
+  // picking radius) and a small box budget. Measured on the three bench_refine inputs
+  // (2026-12-15): 40 boxes instead of 600 is 17-24% faster with 0.6-2.8% fewer
+  // vertices, every bound still met.
+  static constexpr std::uint64_t kTorusBoxBudget = 40;
   static constexpr double kTorusLeaf = 1e-2;
   static constexpr int kRelaxations = 3;
 
