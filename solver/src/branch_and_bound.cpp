@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <set>
+#include <span>
 #include <cstdint>
 
 namespace snowglobe::solver {
@@ -218,6 +219,21 @@ struct Entry {
   bool operator<(const Entry& o) const { return ub < o.ub; }
 };
 
+// Lists of ints in one array (list i is items[start[i], start[i + 1])), so that a
+// solve's per-conjunct and per-primitive lists cost no allocation of their own.
+struct Lists {
+  std::vector<std::uint32_t> start{0};
+  std::vector<int> items;
+  void clear() {
+    start.assign(1, 0);
+    items.clear();
+  }
+  void close() { start.push_back(static_cast<std::uint32_t>(items.size())); }  // ends the last list
+  std::span<const int> operator[](std::size_t i) const {
+    return {items.data() + start[i], items.data() + start[i + 1]};
+  }
+};
+
 // The containers of one solve, kept per thread between solves: refinement runs
 // thousands of small solves, and allocating the pools afresh each time cost about a
 // tenth of their time. Containers a huge solve (a torus budget's hundreds of thousands
@@ -228,17 +244,26 @@ struct Workspace {
   std::vector<Entry> queue;
   std::vector<Box> boxes;
   std::vector<std::uint32_t> free_slots;
-  std::vector<int> still_sites, still_surfaces, still_conjuncts, live_nodes, at_centre, newly_signed, K, M;
-  std::vector<std::uint32_t> still_pos;  // still_sites' positions in the box's site arrays
+  std::vector<int> leaf_sites, leaf_surfaces, live_nodes, at_centre, K, M;
+  // Per-box scratch, sized once per solve for the worst case (a box's lists are views
+  // of their first entries; resizing vectors per box was a call and a fill each).
+  std::vector<int> site_scratch, surface_scratch, signed_scratch, conjunct_scratch;
+  std::vector<std::uint32_t> pos_scratch;  // the kept sites' positions in the box's site arrays
   std::vector<double> range_lo, range_hi;
+  std::vector<std::int8_t> tables;
+  std::vector<std::uint32_t> table_at;
+  std::vector<double> radius2_lo, radius2_hi;
+  std::vector<int> conjunct_nodes, conjunct_convex, stack;
+  Lists conjunct_primitives, primitive_conjuncts;
+  std::vector<char> relevant, conjunct_mark;
   PackedSet tried_packed;
 
   void clear() {
-    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool, &still_sites, &still_surfaces, &still_conjuncts,
-                    &live_nodes, &at_centre, &newly_signed, &K, &M})
+    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool, &leaf_sites, &leaf_surfaces, &live_nodes,
+                    &at_centre, &K, &M})
       v->clear();
     for (auto* v : {&site_x, &site_y, &site_z, &range_lo, &range_hi}) v->clear();
-    still_pos.clear();
+    tables.clear();
     queue.clear();
     boxes.clear();
     free_slots.clear();
@@ -290,7 +315,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     mn = std::max(0.0, widen_down(mn));
     mx = widen_up(mx);
   };
-  std::vector<double> radius2_lo(np), radius2_hi(np);  // balls: r² = |c|² - Cterm, enclosed
+  std::vector<double>&radius2_lo = ws.radius2_lo, &radius2_hi = ws.radius2_hi;  // balls: r² = |c|² - Cterm, enclosed
+  radius2_lo.resize(np);
+  radius2_hi.resize(np);
   for (std::size_t j = 0; j < np; ++j)
     if (in.ball[j]) {
       const DI r2 = dot(in.C[j], in.C[j]) - in.Cterm[j];
@@ -336,44 +363,87 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   // a conjunct certainly satisfied on a box is for all its sub-boxes, and its surfaces
   // cannot be active there -- near the optimum, S is the intersection of the others --
   // so a box tracks its undecided conjuncts, and only their surfaces count.
-  std::vector<int> conjunct_nodes;
-  std::vector<std::vector<int>> conjunct_primitives;
+  std::vector<int>& conjunct_nodes = ws.conjunct_nodes;
+  Lists& conjunct_primitives = ws.conjunct_primitives;
+  conjunct_nodes.clear();
+  conjunct_primitives.clear();
   {
     const int root = problem.root();
     const auto& nodes = problem.nodes();
     if (root >= 0 && nodes[static_cast<std::size_t>(root)].op == Formula::Op::And)
       conjunct_nodes = nodes[static_cast<std::size_t>(root)].children;
     else if (root >= 0)
-      conjunct_nodes = {root};
+      conjunct_nodes.push_back(root);
+    std::vector<int>& stack = ws.stack;
+    std::vector<int>& prims = conjunct_primitives.items;
     for (int c : conjunct_nodes) {
-      std::vector<int> prims, stack{c};
+      const std::size_t first = prims.size();
+      stack.assign(1, c);
       while (!stack.empty()) {
         const Formula& f = nodes[static_cast<std::size_t>(stack.back())];
         stack.pop_back();
         if (f.op == Formula::Op::Inside || f.op == Formula::Op::Outside) prims.push_back(f.primitive);
         else stack.insert(stack.end(), f.children.begin(), f.children.end());
       }
-      std::sort(prims.begin(), prims.end());
-      prims.erase(std::unique(prims.begin(), prims.end()), prims.end());
-      conjunct_primitives.push_back(std::move(prims));
+      const auto from = prims.begin() + static_cast<std::ptrdiff_t>(first);
+      std::sort(from, prims.end());
+      prims.erase(std::unique(from, prims.end()), prims.end());
+      conjunct_primitives.close();
     }
   }
   // Conjuncts that are "inside a ball" or "inside a halfspace": every box shrinks to the
   // bounding box of its intersection with them (the feasible part of a box lies there),
   // which cuts the boxes a solve examines by a third to a half (the bounding ball alone
   // leaves its corners, and the picking ball inside the snow globe all of the globe's).
-  std::vector<int> conjunct_convex(conjunct_nodes.size(), -1);
+  std::vector<int>& conjunct_convex = ws.conjunct_convex;
+  conjunct_convex.assign(conjunct_nodes.size(), -1);
   for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) {
     const Formula& f = problem.nodes()[static_cast<std::size_t>(conjunct_nodes[c])];
     if (f.op == Formula::Op::Inside && problem.primitives()[static_cast<std::size_t>(f.primitive)].kind != Primitive::Kind::Torus)
       conjunct_convex[c] = f.primitive;
   }
-  std::vector<std::vector<int>> primitive_conjuncts(np);  // the inverse
-  for (std::size_t c = 0; c < conjunct_primitives.size(); ++c)
-    for (int j : conjunct_primitives[c]) primitive_conjuncts[static_cast<std::size_t>(j)].push_back(static_cast<int>(c));
-  std::vector<char> relevant(np, 0);  // scratch: primitives of the box's undecided conjuncts
-  std::vector<char> conjunct_mark(conjunct_nodes.size(), 0);
-  std::vector<int>& newly_signed = ws.newly_signed;
+  Lists& primitive_conjuncts = ws.primitive_conjuncts;  // the inverse, by counting sort
+  {
+    std::vector<std::uint32_t>& at = primitive_conjuncts.start;
+    at.assign(np + 1, 0);
+    for (int j : conjunct_primitives.items) ++at[static_cast<std::size_t>(j) + 1];
+    for (std::size_t j = 0; j < np; ++j) at[j + 1] += at[j];
+    primitive_conjuncts.items.resize(conjunct_primitives.items.size());
+    std::vector<int>& fill = ws.stack;  // next free position per primitive
+    fill.assign(at.begin(), at.end() - 1);
+    for (std::size_t c = 0; c < conjunct_nodes.size(); ++c)
+      for (int j : conjunct_primitives[c])
+        primitive_conjuncts.items[static_cast<std::size_t>(fill[static_cast<std::size_t>(j)]++)] = static_cast<int>(c);
+  }
+  // Each conjunct's membership as a function of its primitives' signs, memoised: a
+  // conjunct tests a handful of primitives (a forbidden region four), so a table of
+  // 3^m entries, filled as sign patterns occur, replaces walking its formula tree --
+  // which every box did for each of its conjuncts, at its centre too.
+  constexpr std::size_t kTablePrimitives = 6;
+  constexpr std::int8_t kUnset = -1;
+  std::vector<std::int8_t>& tables = ws.tables;
+  std::vector<std::uint32_t>& table_at = ws.table_at;
+  table_at.assign(conjunct_nodes.size(), UINT32_MAX);
+  for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) {
+    if (conjunct_primitives[c].size() > kTablePrimitives) continue;
+    std::size_t size = 1;
+    for (std::size_t i = 0; i < conjunct_primitives[c].size(); ++i) size *= 3;
+    table_at[c] = static_cast<std::uint32_t>(tables.size());
+    tables.resize(tables.size() + size, kUnset);
+  }
+  auto classify = [&](int c, const int* signs) {
+    const std::uint32_t at = table_at[static_cast<std::size_t>(c)];
+    if (at == UINT32_MAX) return problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs);
+    std::size_t index = 0;
+    for (int j : conjunct_primitives[static_cast<std::size_t>(c)]) index = 3 * index + static_cast<std::size_t>(signs[j] + 1);
+    std::int8_t& v = tables[at + index];
+    if (v == kUnset) v = static_cast<std::int8_t>(problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs));
+    return static_cast<Problem::Membership>(v);
+  };
+  std::vector<char>& relevant = ws.relevant;  // scratch: primitives of the box's undecided conjuncts
+  std::vector<char>& conjunct_mark = ws.conjunct_mark;
+  relevant.assign(np, 0);
+  conjunct_mark.assign(conjunct_nodes.size(), 0);
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross become
   // leaves like the others, where interval Newton finds the torus active sets' KKT
   // points; a box with more sites and surfaces is split down to torus_leaf, and the ones
@@ -452,9 +522,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
-  std::vector<std::uint32_t>& still_pos = ws.still_pos;
-  std::vector<int>&still_sites = ws.still_sites, &still_surfaces = ws.still_surfaces, &still_conjuncts = ws.still_conjuncts,
-  &live_nodes = ws.live_nodes, &at_centre = ws.at_centre;
+  ws.site_scratch.resize(n);
+  ws.pos_scratch.resize(n);
+  ws.surface_scratch.resize(np);
+  ws.signed_scratch.resize(np);
+  ws.conjunct_scratch.resize(conjunct_nodes.size());
+  std::vector<int>&live_nodes = ws.live_nodes, &at_centre = ws.at_centre;
   at_centre.resize(np);
   // Scratch: objective ranges over the current box, by position.
   std::vector<double>&range_lo = ws.range_lo, &range_hi = ws.range_hi;
@@ -529,14 +602,13 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     if (ub < std::max(e.incumbent(), point_bound)) continue;
     // Surfaces that still cross the box; the others get their certain sign (in a fresh
     // copy of the signs when any changed: the parent's are shared with the sibling).
-    still_surfaces.clear();
-    newly_signed.clear();
+    std::size_t n_still = 0, n_signed = 0;
     bool changed = false;
     for (std::uint32_t q = 0; q < box.n_surfaces; ++q) {
       const int j = surface_pool[box.surfaces + q];
       const int sg = primitive_sign(static_cast<std::size_t>(j), box.lo, box.hi);
       if (sg == 0) {
-        still_surfaces.push_back(j);
+        ws.surface_scratch[n_still++] = j;
       } else {
         if (!changed) {
           changed = true;
@@ -547,9 +619,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(from), np, sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs));
         }
         sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
-        newly_signed.push_back(j);
+        ws.signed_scratch[n_signed++] = j;
       }
     }
+    std::span<int> still_surfaces(ws.surface_scratch.data(), n_still);
+    const std::span<const int> newly_signed(ws.signed_scratch.data(), n_signed);
     // The undecided conjuncts, when a sign changed (else they stay the parent's): one
     // certainly violated excludes the box, the certainly satisfied ones drop out, and
     // the surfaces that count are those of the rest.
@@ -560,43 +634,43 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         for (int c : primitive_conjuncts[static_cast<std::size_t>(j)]) conjunct_mark[static_cast<std::size_t>(c)] = 1;
       const int* signs = &sign_pool[box.signs];
       bool outside = false;
-      still_conjuncts.clear();
+      std::size_t n_conj = 0;
       for (std::uint32_t q = 0; q < box.n_conjuncts && !outside; ++q) {
         const int c = conjunct_pool[box.conjuncts + q];
         if (!conjunct_mark[static_cast<std::size_t>(c)]) {
-          still_conjuncts.push_back(c);
+          ws.conjunct_scratch[n_conj++] = c;
           continue;
         }
-        const Problem::Membership m = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs);
+        const Problem::Membership m = classify(c, signs);
         if (m == Problem::Membership::Outside) outside = true;
-        else if (m == Problem::Membership::Unknown) still_conjuncts.push_back(c);
+        else if (m == Problem::Membership::Unknown) ws.conjunct_scratch[n_conj++] = c;
       }
       for (int j : newly_signed)
         for (int c : primitive_conjuncts[static_cast<std::size_t>(j)]) conjunct_mark[static_cast<std::size_t>(c)] = 0;
       if (outside) continue;
-      if (still_conjuncts.size() != box.n_conjuncts) {
+      if (n_conj != box.n_conjuncts) {
         box.conjuncts = static_cast<std::uint32_t>(conjunct_pool.size());
-        box.n_conjuncts = static_cast<std::uint32_t>(still_conjuncts.size());
-        conjunct_pool.insert(conjunct_pool.end(), still_conjuncts.begin(), still_conjuncts.end());
+        box.n_conjuncts = static_cast<std::uint32_t>(n_conj);
+        conjunct_pool.insert(conjunct_pool.end(), ws.conjunct_scratch.begin(), ws.conjunct_scratch.begin() + static_cast<std::ptrdiff_t>(n_conj));
         for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
           for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 1;
         std::size_t kept = 0;
         for (int j : still_surfaces)
           if (relevant[static_cast<std::size_t>(j)]) still_surfaces[kept++] = j;
-        still_surfaces.resize(kept);
+        still_surfaces = still_surfaces.first(kept);
         for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
           for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
       }
     }
-    still_sites.resize(ns);
-    still_pos.resize(ns);
+    int* const kept_site = ws.site_scratch.data();
+    std::uint32_t* const still_pos = ws.pos_scratch.data();
     std::size_t kept_sites = 0;
     for (std::uint32_t q = 0; q < ns; ++q) {
-      still_sites[kept_sites] = box_sites[q];
+      kept_site[kept_sites] = box_sites[q];
       still_pos[kept_sites] = q;
       kept_sites += range_lo[q] <= ub;
     }
-    still_sites.resize(kept_sites);
+    const std::span<const int> still_sites(kept_site, kept_sites);
     // The centre, if certainly feasible, bounds the optimum from below. Its score first:
     // the feasibility test is worth its cost only for a centre that raises the bound.
     // (The box's sites suffice: any other is farther from the box than ub >= F there.)
@@ -630,8 +704,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
       const int* centre_signs = still_surfaces.empty() ? &sign_pool[box.signs] : at_centre.data();
       for (std::uint32_t q = 0; q < box.n_conjuncts && certain; ++q)
-        certain = problem.classify_node(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])], centre_signs) ==
-                  Problem::Membership::Inside;
+        certain = classify(conjunct_pool[box.conjuncts + q], centre_signs) == Problem::Membership::Inside;
       if (certain) {
         point_bound = value;
         e.raise_floor(point_bound);
@@ -669,12 +742,15 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       live_nodes.clear();
       for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
         live_nodes.push_back(conjunct_nodes[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]);
+      std::vector<int>&leaf_sites = ws.leaf_sites, &leaf_surfaces = ws.leaf_surfaces;
+      leaf_sites.assign(still_sites.begin(), still_sites.end());
+      leaf_surfaces.assign(still_surfaces.begin(), still_surfaces.end());
       const Enumerator::LocalBox local{{box.lo[0], box.lo[1], box.lo[2]}, {box.hi[0], box.hi[1], box.hi[2]},
-                                       &still_sites, &still_surfaces, &sign_pool[box.signs], &live_nodes};
+                                       &leaf_sites, &leaf_surfaces, &sign_pool[box.signs], &live_nodes};
       e.set_local(&local);
-      for_each_subset(still_sites, 4, K, [&](const std::vector<int>& k) {
+      for_each_subset(leaf_sites, 4, K, [&](const std::vector<int>& k) {
         if (k.empty()) return;
-        for_each_subset(still_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
+        for_each_subset(leaf_surfaces, 4 - k.size(), M, [&](const std::vector<int>& m) {
           // No surface and fewer than four functions: the stationary points there are
           // not local maxima in space (a direction off the functions' span raises all of
           // them, or their maxima form a line or plane, which is skipped as degenerate),
