@@ -91,26 +91,28 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
     one_side &= side[c] != 0 && side[c] == side[0];
   }
   if (one_side) return best;  // the bisector misses the box: the corners decide
-  for (int c = 0; c < 8; ++c)
-    for (int k = 0; k < 3; ++k) {
-      const int o = c | (1 << k);
-      if (o == c || (side[c] != 0 && side[c] == side[o])) continue;  // no crossing
-      if (side[c] == 0 || side[o] == 0) {
-        best = std::max(best, widen_up(std::max({dp[c], dq[c], dp[o], dq[o]})));
-        if (best >= cap) return best;
-        continue;
-      }
-      const double g0 = g[c], g1 = g[o], e0 = e[c], e1 = e[o];
-      const double t = g0 / (g0 - g1);
-      const double dt = (e0 + e1) / (std::fabs(g0 - g1) - e0 - e1) + 4 * u;  // > 0: |g0|, |g1| exceed e0, e1
-      const double len = hi[k] - lo[k];
-      double x[3] = {corner[c][0], corner[c][1], corner[c][2]};
-      x[k] = lo[k] + t * len;
-      const double dx = dt * len + 4 * u * (std::fabs(lo[k]) + std::fabs(hi[k]));
-      const double v = std::max(d2(x, p), d2(x, q));
-      best = std::max(best, widen_up(v + 2 * (std::sqrt(v) + dx) * dx * (1 + 8 * u)));
+  // The box's twelve edges: corner c (bit k clear) to corner o along axis k.
+  static constexpr int kEdges[12][3] = {{0, 1, 0}, {2, 3, 0}, {4, 5, 0}, {6, 7, 0}, {0, 2, 1}, {1, 3, 1},
+                                        {4, 6, 1}, {5, 7, 1}, {0, 4, 2}, {1, 5, 2}, {2, 6, 2}, {3, 7, 2}};
+  for (const auto& edge : kEdges) {
+    const int c = edge[0], o = edge[1], k = edge[2];
+    if (side[c] != 0 && side[c] == side[o]) continue;  // no crossing
+    if (side[c] == 0 || side[o] == 0) {
+      best = std::max(best, widen_up(std::max({dp[c], dq[c], dp[o], dq[o]})));
       if (best >= cap) return best;
+      continue;
     }
+    const double g0 = g[c], g1 = g[o], e0 = e[c], e1 = e[o];
+    const double t = g0 / (g0 - g1);
+    const double dt = (e0 + e1) / (std::fabs(g0 - g1) - e0 - e1) + 4 * u;  // > 0: |g0|, |g1| exceed e0, e1
+    const double len = hi[k] - lo[k];
+    double x[3] = {corner[c][0], corner[c][1], corner[c][2]};
+    x[k] = lo[k] + t * len;
+    const double dx = dt * len + 4 * u * (std::fabs(lo[k]) + std::fabs(hi[k]));
+    const double v = std::max(d2(x, p), d2(x, q));
+    best = std::max(best, widen_up(v + 2 * (std::sqrt(v) + dx) * dx * (1 + 8 * u)));
+    if (best >= cap) return best;
+  }
   return best;
 }
 
@@ -241,6 +243,19 @@ struct Lists {
 struct Workspace {
   std::vector<int> site_pool, surface_pool, sign_pool, conjunct_pool;
   std::vector<double> site_x, site_y, site_z;
+  // The site and sign pools are used up to these counts and keep their size between
+  // solves: a box appends its kept sites and its changed signs, and resizing for each
+  // was a call and a fill of what is overwritten.
+  std::size_t site_used = 0, sign_used = 0;
+  void reserve_sites(std::size_t size) {
+    if (size <= site_pool.size()) return;
+    const std::size_t grown = std::max(size, 2 * site_pool.size());
+    site_pool.resize(grown);
+    for (auto* v : {&site_x, &site_y, &site_z}) v->resize(grown);
+  }
+  void reserve_signs(std::size_t size) {
+    if (size > sign_pool.size()) sign_pool.resize(std::max(size, 2 * sign_pool.size()));
+  }
   std::vector<Entry> queue;
   std::vector<Box> boxes;
   std::vector<std::uint32_t> free_slots;
@@ -255,14 +270,14 @@ struct Workspace {
   std::vector<double> radius2_lo, radius2_hi;
   std::vector<int> conjunct_nodes, conjunct_convex, stack;
   Lists conjunct_primitives, primitive_conjuncts;
-  std::vector<char> relevant, conjunct_mark;
+  std::vector<char> undecided, conjunct_mark;
   PackedSet tried_packed;
 
   void clear() {
-    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool, &leaf_sites, &leaf_surfaces, &live_nodes,
-                    &at_centre, &K, &M})
+    for (auto* v : {&surface_pool, &conjunct_pool, &leaf_sites, &leaf_surfaces, &live_nodes, &at_centre, &K, &M})
       v->clear();
-    for (auto* v : {&site_x, &site_y, &site_z, &range_lo, &range_hi}) v->clear();
+    for (auto* v : {&range_lo, &range_hi}) v->clear();
+    site_used = sign_used = 0;
     tables.clear();
     queue.clear();
     boxes.clear();
@@ -274,8 +289,11 @@ struct Workspace {
     auto release = [](auto& v) {
       if (v.capacity() > kKeep) std::remove_reference_t<decltype(v)>().swap(v);
     };
-    for (auto* v : {&site_pool, &surface_pool, &sign_pool, &conjunct_pool}) release(*v);
-    for (auto* v : {&site_x, &site_y, &site_z}) release(*v);
+    for (auto* v : {&surface_pool, &sign_pool, &conjunct_pool}) release(*v);
+    if (site_pool.capacity() > kKeep) {  // the four site arrays keep one size
+      release(site_pool);
+      for (auto* v : {&site_x, &site_y, &site_z}) std::vector<double>().swap(*v);
+    }
     release(queue);
     release(boxes);
     release(free_slots);
@@ -440,9 +458,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     if (v == kUnset) v = static_cast<std::int8_t>(problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs));
     return static_cast<Problem::Membership>(v);
   };
-  std::vector<char>& relevant = ws.relevant;  // scratch: primitives of the box's undecided conjuncts
+  std::vector<char>& undecided = ws.undecided;  // scratch: the box's undecided conjuncts
   std::vector<char>& conjunct_mark = ws.conjunct_mark;
-  relevant.assign(np, 0);
+  undecided.assign(conjunct_nodes.size(), 0);
   conjunct_mark.assign(conjunct_nodes.size(), 0);
   // Torus surfaces have no KKT closed form (kkt_internal.hpp): boxes they cross become
   // leaves like the others, where interval Newton finds the torus active sets' KKT
@@ -479,18 +497,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   // The sites' coordinates beside their indices in the site pool (for weighted planes:
   // unused zeros), so the per-box distance ranges run over contiguous arrays.
   std::vector<double>&site_x = ws.site_x, &site_y = ws.site_y, &site_z = ws.site_z;
-  site_pool.reserve(64 * n);
-  auto append_sites = [&](const std::vector<int>& list) {
-    for (int i : list) {
-      site_pool.push_back(i);
-      const Vec3 p = planes ? Vec3{0, 0, 0} : problem.sites()[static_cast<std::size_t>(i)];
-      site_x.push_back(p[0]);
-      site_y.push_back(p[1]);
-      site_z.push_back(p[2]);
-    }
-  };
   surface_pool.reserve(64 * np);
-  sign_pool.reserve(64 * np);
   // A binary heap of Entry; popped boxes' slots are reused.
   std::vector<Entry>& queue = ws.queue;
   std::vector<Box>& boxes = ws.boxes;
@@ -514,11 +521,19 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
              0, static_cast<std::uint32_t>(n), 0, static_cast<std::uint32_t>(np), 0,
              0, static_cast<std::uint32_t>(conjunct_nodes.size())};
     for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) conjunct_pool.push_back(static_cast<int>(c));
-    std::vector<int> all(n);
-    for (std::size_t i = 0; i < n; ++i) all[i] = static_cast<int>(i);
-    append_sites(all);
+    ws.reserve_sites(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      site_pool[i] = static_cast<int>(i);
+      const Vec3 p = planes ? Vec3{0, 0, 0} : problem.sites()[i];
+      site_x[i] = p[0];
+      site_y[i] = p[1];
+      site_z[i] = p[2];
+    }
+    ws.site_used = n;
     for (std::size_t j = 0; j < np; ++j) surface_pool.push_back(static_cast<int>(j));
-    sign_pool.assign(np, 0);
+    ws.reserve_signs(np);
+    std::fill_n(sign_pool.begin(), np, 0);
+    ws.sign_used = np;
     push(root);
   }
   const double leaf_size = 1e-3 * bb.s;
@@ -614,8 +629,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           changed = true;
           // (Resize, then copy by index: inserting a vector's own range into it is undefined.)
           const std::size_t from = box.signs;
-          box.signs = static_cast<std::uint32_t>(sign_pool.size());
-          sign_pool.resize(sign_pool.size() + np);
+          box.signs = static_cast<std::uint32_t>(ws.sign_used);
+          ws.sign_used += np;
+          ws.reserve_signs(ws.sign_used);
           std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(from), np, sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs));
         }
         sign_pool[box.signs + static_cast<std::size_t>(j)] = sg;
@@ -652,14 +668,17 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         box.conjuncts = static_cast<std::uint32_t>(conjunct_pool.size());
         box.n_conjuncts = static_cast<std::uint32_t>(n_conj);
         conjunct_pool.insert(conjunct_pool.end(), ws.conjunct_scratch.begin(), ws.conjunct_scratch.begin() + static_cast<std::ptrdiff_t>(n_conj));
-        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
-          for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 1;
+        // A surface counts if a conjunct testing it is still undecided (a primitive is
+        // in one or two conjuncts, a conjunct has several primitives: mark conjuncts).
+        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q) undecided[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])] = 1;
         std::size_t kept = 0;
-        for (int j : still_surfaces)
-          if (relevant[static_cast<std::size_t>(j)]) still_surfaces[kept++] = j;
+        for (int j : still_surfaces) {
+          bool counts = false;
+          for (int c : primitive_conjuncts[static_cast<std::size_t>(j)]) counts |= undecided[static_cast<std::size_t>(c)] != 0;
+          if (counts) still_surfaces[kept++] = j;
+        }
         still_surfaces = still_surfaces.first(kept);
-        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q)
-          for (int j : conjunct_primitives[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])]) relevant[static_cast<std::size_t>(j)] = 0;
+        for (std::uint32_t q = 0; q < box.n_conjuncts; ++q) undecided[static_cast<std::size_t>(conjunct_pool[box.conjuncts + q])] = 0;
       }
     }
     int* const kept_site = ws.site_scratch.data();
@@ -779,9 +798,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     const double mid = 0.5 * (box.lo[axis] + box.hi[axis]);
     if (still_sites.size() != box.n_sites) {
       // The kept sites' indices and coordinates, copied from the box's own arrays.
-      const std::size_t from = box.sites, to = site_pool.size(), k = still_sites.size();
-      for (auto* v : {&site_x, &site_y, &site_z}) v->resize(to + k);
-      site_pool.resize(to + k);
+      const std::size_t from = box.sites, to = ws.site_used, k = still_sites.size();
+      ws.site_used += k;
+      ws.reserve_sites(ws.site_used);
       for (std::size_t i = 0; i < k; ++i) {
         const std::size_t src = from + still_pos[i];
         site_pool[to + i] = site_pool[src];
