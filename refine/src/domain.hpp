@@ -66,6 +66,9 @@ class Domain {
   }
   // The segment id of subsegment ab, or -1 if ab is not one.
   int subsegment(VertexId a, VertexId b) const {
+    // Subsegments end at hull vertices and segment splits, never at interior points:
+    // most queries are answered without the hash table.
+    if (feature(a).kind == Feature::Interior || feature(b).kind == Feature::Interior) return -1;
     const auto it = subsegments_.find(key(a, b));
     return it == subsegments_.end() ? -1 : static_cast<int>(it->second);
   }

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 #include <unordered_set>
 
 namespace snowglobe::refine {
@@ -15,6 +14,70 @@ namespace {
 
 using core::TetId;
 using core::VertexId;
+
+// Circumballs of the tets one placement problem looks at, keyed by tet, in an
+// open-addressing table kept per thread: a problem looks at a few hundred tets, and a
+// node-based map allocated for each (a tenth of building the problem). Entries of
+// earlier problems are told apart by a generation stamp, so starting one costs nothing.
+struct Circumball {
+  double c[3], r;
+  bool valid;
+  bool member;            // the tet is one of the problem's members
+  std::int8_t in_domain;  // BoundaryView::in_domain, once asked (-1: not yet)
+};
+class CircumballTable {
+ public:
+  void start() {
+    if (++generation_ == 0) {  // wrapped: forget every stamp
+      std::fill(stamp_.begin(), stamp_.end(), 0u);
+      generation_ = 1;
+    }
+    size_ = 0;
+  }
+  // The entry of tet u, and whether it was just created (then only u is set).
+  std::pair<Circumball*, bool> find_or_add(TetId u) {
+    if (2 * (size_ + 1) > stamp_.size()) grow();
+    const std::size_t mask = stamp_.size() - 1;
+    for (std::size_t i = hash(u) & mask;; i = (i + 1) & mask) {
+      if (stamp_[i] != generation_) {
+        stamp_[i] = generation_;
+        key_[i] = u;
+        ++size_;
+        return {&value_[i], true};
+      }
+      if (key_[i] == u) return {&value_[i], false};
+    }
+  }
+  bool contains(TetId u) const {
+    if (stamp_.empty()) return false;
+    const std::size_t mask = stamp_.size() - 1;
+    for (std::size_t i = hash(u) & mask;; i = (i + 1) & mask) {
+      if (stamp_[i] != generation_) return false;
+      if (key_[i] == u) return true;
+    }
+  }
+
+ private:
+  static std::size_t hash(TetId u) { return static_cast<std::size_t>(u * 0x9E3779B1u) ^ (u >> 16); }
+  void grow() {
+    std::vector<std::uint32_t> stamp = std::move(stamp_);
+    std::vector<TetId> key = std::move(key_);
+    std::vector<Circumball> value = std::move(value_);
+    const std::size_t n = stamp.empty() ? 512 : 2 * stamp.size();
+    stamp_.assign(n, 0u);
+    key_.resize(n);
+    value_.resize(n);
+    const std::uint32_t g = generation_;
+    size_ = 0;
+    for (std::size_t i = 0; i < stamp.size(); ++i)
+      if (stamp[i] == g) *find_or_add(key[i]).first = value[i];
+  }
+  std::vector<std::uint32_t> stamp_;
+  std::vector<TetId> key_;
+  std::vector<Circumball> value_;
+  std::uint32_t generation_ = 0;
+  std::size_t size_ = 0;
+};
 
 double dist2(const double* p, const double* q) {
   const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
@@ -34,17 +97,17 @@ bool balls_meet(const double* c1, double r1, const double* c2, double r2) {
 // diametral balls that meet it of the subfacets among faces and the subsegments among
 // the members' edges. The margins (relative 1e-9 of the radii) keep the rounded optimum
 // off the engine's exact tests, which reject points on a plane or strictly inside a ball.
-template <class Faces>
+template <class Faces, class InDomain>
 void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& boundary, const std::vector<TetId>& members,
-                              const Faces& faces, const Ball& pick, const Ball& globe, solver::Problem& pb,
-                              std::vector<int>& region) {
+                              const Faces& faces, const InDomain& in_domain, const Ball& pick, const Ball& globe,
+                              solver::Problem& pb, std::vector<int>& region) {
   constexpr double kMargin = 1e-9;
   auto meets = [&](const double* c, double r) {
     return balls_meet(c, r, pick.centre.data(), pick.radius) && balls_meet(c, r, globe.centre.data(), globe.radius);
   };
   std::vector<int> planes;
   for (const auto& [key, sides] : faces) {
-    if (boundary.in_domain(sides[0]) == boundary.in_domain(sides[1])) continue;
+    if (in_domain(sides[0]) == in_domain(sides[1])) continue;
     const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
     const int f = boundary.facet_of(key.data());
     if (f >= 0 && std::find(planes.begin(), planes.end(), f) == planes.end()) {
@@ -291,39 +354,39 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   }
 
   // Circumballs of the tets looked at, each computed once (the member search and the
-  // faces' test below both need them). valid: finite tet with a circumcentre.
-  struct Circumball {
-    double c[3], r;
-    bool valid;
-  };
-  std::unordered_map<TetId, Circumball> circumballs;
-  circumballs.reserve(256);
-  auto circumball = [&](TetId u) -> const Circumball& {
-    auto [it, fresh] = circumballs.try_emplace(u);
+  // faces' test below both need them). valid: finite tet with a circumcentre. A
+  // reference stays valid until the next lookup.
+  thread_local CircumballTable circumballs;
+  circumballs.start();
+  auto circumball = [&](TetId u) -> Circumball& {
+    auto [entry, fresh] = circumballs.find_or_add(u);
     if (fresh) {
-      Circumball& b = it->second;
+      Circumball& b = *entry;
       b.valid = false;
+      b.member = false;
+      b.in_domain = -1;
       if (!mesh.is_ghost(u)) {
         const VertexId* v = mesh.vertices(u);
         b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
         if (b.valid) b.r = dist(b.c, mesh.point(v[0]));
       }
     }
-    return it->second;
+    return *entry;
   };
   // The tets whose circumballs meet both balls: a face-connected set containing t.
   std::vector<TetId> members{t.tet}, stack{t.tet};
-  circumball(t.tet);
+  circumball(t.tet).member = true;
   while (!stack.empty()) {
     const TetId c = stack.back();
     stack.pop_back();
     for (int f = 0; f < 4; ++f) {
       const TetId u = core::tet_of(mesh.neighbors(c)[f]);
-      if (circumballs.count(u)) continue;  // seen
-      const Circumball& b = circumball(u);
+      if (circumballs.contains(u)) continue;  // seen
+      Circumball& b = circumball(u);
       if (!b.valid) continue;
       if (!balls_meet(b.c, b.r, pick->centre.data(), pick->radius) || !balls_meet(b.c, b.r, globe->centre.data(), globe->radius))
         continue;
+      b.member = true;
       members.push_back(u);
       stack.push_back(u);
     }
@@ -333,8 +396,8 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   out.torus = torus.has_value();
   solver::Problem& pb = out.problem;
   // The members' vertices (ascending ids), and each face of a member tet with the tets
-  // on its two sides (ordered by its sorted vertex ids; a face shared by two members
-  // appears once -- either copy: they differ only in the order of the sides).
+  // on its two sides, its vertex ids sorted (in the members' order; a face shared by two
+  // members appears once, from the one with the smaller id).
   std::vector<VertexId> site;
   std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> faces;
   site.reserve(4 * members.size());
@@ -343,16 +406,15 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     const VertexId* v = mesh.vertices(c);
     site.insert(site.end(), v, v + 4);
     for (int f = 0; f < 4; ++f) {
+      const TetId u = core::tet_of(mesh.neighbors(c)[f]);
+      if (u < c && circumball(u).member) continue;  // u's copy of the face
       std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
       std::sort(key.begin(), key.end());
-      faces.push_back({key, std::array<TetId, 2>{c, core::tet_of(mesh.neighbors(c)[f])}});
+      faces.push_back({key, std::array<TetId, 2>{c, u}});
     }
   }
   std::sort(site.begin(), site.end());
   site.erase(std::unique(site.begin(), site.end()), site.end());
-  std::sort(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-  faces.erase(std::unique(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
-              faces.end());
   // A face becomes a face of x's star only when x conflicts with exactly one of its two
   // tets. It cannot for any x of the search region when both circumballs contain the
   // picking ball, or when neither meets the region (a ghost tet never conflicts with a
@@ -373,26 +435,6 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     }
     return any_meets && !all_contain;
   };
-  if (objective == PlacementObjective::Distance)
-    for (VertexId v : site) {
-      const double* p = mesh.point(v);
-      pb.add_site({p[0], p[1], p[2]});
-    }
-
-  // The smaller ball first: the solver's branch and bound starts from the first ball of
-  // the conjunction.
-  std::vector<int> region;
-  if (torus) {
-    region.push_back(pb.inside(pb.add_ball(pick->centre, pick->radius)));
-    region.push_back(pb.inside(pb.add_spindle_torus(torus->a, torus->b, torus->radius)));
-  } else {
-    const bool globe_first = globe->radius <= pick->radius;
-    const Ball& first = globe_first ? *globe : *pick;
-    const Ball& second = globe_first ? *pick : *globe;
-    region.push_back(pb.inside(pb.add_ball(first.centre, first.radius)));
-    region.push_back(pb.inside(pb.add_ball(second.centre, second.radius)));
-  }
-  if (boundary) add_boundary_constraints(mesh, *boundary, members, faces, *pick, *globe, pb, region);
   std::vector<std::pair<double, ForbiddenRegion>> kept;
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {
@@ -420,11 +462,41 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     }
     kept.push_back({off, *fr});
   }
-  // Nearest the picking centre first (a stable order: faces were visited by vertex ids).
+  // Nearest the picking centre first (a stable order: faces are visited in the members' order).
   std::stable_sort(kept.begin(), kept.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   if (kept.size() > max_facets) {
     out.forbidden_dropped += kept.size() - max_facets;
     kept.resize(max_facets);
+  }
+  // (Room for what follows: the sites, the two balls, the forbidden regions, and a
+  // guess at the boundary's constraints.)
+  pb.reserve(site.size(), 2 + 4 * kept.size() + 16, 3 + 10 * kept.size() + 16);
+  if (objective == PlacementObjective::Distance)
+    for (VertexId v : site) {
+      const double* p = mesh.point(v);
+      pb.add_site({p[0], p[1], p[2]});
+    }
+
+  // The smaller ball first: the solver's branch and bound starts from the first ball of
+  // the conjunction.
+  std::vector<int> region;
+  if (torus) {
+    region.push_back(pb.inside(pb.add_ball(pick->centre, pick->radius)));
+    region.push_back(pb.inside(pb.add_spindle_torus(torus->a, torus->b, torus->radius)));
+  } else {
+    const bool globe_first = globe->radius <= pick->radius;
+    const Ball& first = globe_first ? *globe : *pick;
+    const Ball& second = globe_first ? *pick : *globe;
+    region.push_back(pb.inside(pb.add_ball(first.centre, first.radius)));
+    region.push_back(pb.inside(pb.add_ball(second.centre, second.radius)));
+  }
+  if (boundary) {
+    auto in_domain = [&](TetId u) {
+      Circumball& b = circumball(u);
+      if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
+      return b.in_domain == 1;
+    };
+    add_boundary_constraints(mesh, *boundary, members, faces, in_domain, *pick, *globe, pb, region);
   }
   for (const auto& [unused, fr] : kept) {
     ++out.facets;

@@ -389,7 +389,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     const int root = problem.root();
     const auto& nodes = problem.nodes();
     if (root >= 0 && nodes[static_cast<std::size_t>(root)].op == Formula::Op::And)
-      conjunct_nodes = nodes[static_cast<std::size_t>(root)].children;
+      conjunct_nodes.assign(nodes[static_cast<std::size_t>(root)].children.begin(), nodes[static_cast<std::size_t>(root)].children.end());
     else if (root >= 0)
       conjunct_nodes.push_back(root);
     std::vector<int>& stack = ws.stack;

@@ -143,12 +143,20 @@ int Problem::outside(int primitive) {
   nodes_.push_back({Formula::Op::Outside, primitive, {}});
   return static_cast<int>(nodes_.size()) - 1;
 }
-int Problem::all_of(std::vector<int> nodes) {
-  nodes_.push_back({Formula::Op::And, -1, std::move(nodes)});
+int Problem::all_of(const std::vector<int>& nodes) {
+  nodes_.push_back({Formula::Op::And, -1, NodeList(nodes)});
   return static_cast<int>(nodes_.size()) - 1;
 }
-int Problem::any_of(std::vector<int> nodes) {
-  nodes_.push_back({Formula::Op::Or, -1, std::move(nodes)});
+int Problem::any_of(const std::vector<int>& nodes) {
+  nodes_.push_back({Formula::Op::Or, -1, NodeList(nodes)});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::all_of(std::initializer_list<int> nodes) {
+  nodes_.push_back({Formula::Op::And, -1, NodeList(nodes)});
+  return static_cast<int>(nodes_.size()) - 1;
+}
+int Problem::any_of(std::initializer_list<int> nodes) {
+  nodes_.push_back({Formula::Op::Or, -1, NodeList(nodes)});
   return static_cast<int>(nodes_.size()) - 1;
 }
 int Problem::negation(int node) {

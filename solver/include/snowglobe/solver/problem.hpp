@@ -15,7 +15,9 @@
 // rationals; every decision the solver makes about them is exact.
 
 #include <array>
+#include <algorithm>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -31,12 +33,37 @@ struct Primitive {
   Vec3 w{};  // torus: axis end b
 };
 
+// The children of a formula node: up to three inline (a forbidden region's nodes have
+// at most three), more on the heap. Read-only once built.
+class NodeList {
+ public:
+  NodeList() = default;
+  NodeList(std::initializer_list<int> nodes) { assign(nodes.begin(), nodes.end()); }
+  NodeList(const std::vector<int>& nodes) { assign(nodes.data(), nodes.data() + nodes.size()); }
+  const int* begin() const noexcept { return size_ <= kInline ? inline_ : heap_.data(); }
+  const int* end() const noexcept { return begin() + size_; }
+  std::size_t size() const noexcept { return size_; }
+  bool empty() const noexcept { return size_ == 0; }
+  int operator[](std::size_t i) const noexcept { return begin()[i]; }
+
+ private:
+  static constexpr std::size_t kInline = 3;
+  void assign(const int* from, const int* to) {
+    size_ = static_cast<std::size_t>(to - from);
+    if (size_ <= kInline) std::copy(from, to, inline_);
+    else heap_.assign(from, to);
+  }
+  int inline_[kInline] = {};
+  std::size_t size_ = 0;
+  std::vector<int> heap_;
+};
+
 // A node of the constraint formula. Leaves test one primitive.
 struct Formula {
   enum class Op : std::uint8_t { Inside, Outside, And, Or, Not };
   Op op;
-  int primitive = -1;         // leaves
-  std::vector<int> children;  // indices of nodes (And, Or: any number; Not: one)
+  int primitive = -1;  // leaves
+  NodeList children;   // indices of nodes (And, Or: any number; Not: one)
 };
 
 class Problem {
@@ -63,13 +90,22 @@ class Problem {
   // Formula nodes; set_feasible_region names the root (default: no constraint).
   int inside(int primitive);
   int outside(int primitive);
-  int all_of(std::vector<int> nodes);
-  int any_of(std::vector<int> nodes);
+  int all_of(const std::vector<int>& nodes);
+  int any_of(const std::vector<int>& nodes);
+  int all_of(std::initializer_list<int> nodes);
+  int any_of(std::initializer_list<int> nodes);
   int negation(int node);
   // (B1 xor B2) and slab |n.x - d| < w: the forbidden region of DESIGN.md section 3.
   int forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double r2, const Vec3& n, double d,
                        double half_width);
   void set_feasible_region(int root) { root_ = root; }
+  // Room for this many sites, primitives and formula nodes (a caller building many
+  // problems saves the vectors' regrowth; a forbidden region is 4 primitives, 10 nodes).
+  void reserve(std::size_t sites, std::size_t primitives, std::size_t nodes) {
+    sites_.reserve(sites);
+    primitives_.reserve(primitives);
+    nodes_.reserve(nodes);
+  }
 
   // Delaunay simplices among the sites (edges, triangles, tets as site indices), which
   // the caller usually has (its mesh). The pruned enumerator uses them: a set of sites
