@@ -106,6 +106,17 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
     return balls_meet(c, r, pick.centre.data(), pick.radius) && balls_meet(c, r, globe.centre.data(), globe.radius);
   };
   std::vector<int> planes;
+  // Each diametral ball once: a right triangle's circumball is its hypotenuse's, and a
+  // subsegment is an edge of several members -- a repeated ball adds nothing to the
+  // region but makes every candidate on its sphere a tie the solver settles in
+  // exact arithmetic (most of refinement's escalations).
+  std::vector<std::pair<Point3, double>> balls;
+  auto add_outside = [&](const Point3& centre, double r) {
+    for (const auto& [c, s] : balls)
+      if (s == r && c == centre) return;
+    balls.push_back({centre, r});
+    region.push_back(pb.outside(pb.add_ball(centre, r)));
+  };
   for (const auto& [key, sides] : faces) {
     if (in_domain(sides[0]) == in_domain(sides[1])) continue;
     const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
@@ -120,8 +131,7 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
     }
     Point3 cc;
     double r;
-    if (triangle_circumcircle(a, b, c, cc, r) && meets(cc.data(), r))
-      region.push_back(pb.outside(pb.add_ball(cc, r * (1 + kMargin))));
+    if (triangle_circumcircle(a, b, c, cc, r) && meets(cc.data(), r)) add_outside(cc, r * (1 + kMargin));
   }
   std::vector<std::pair<VertexId, VertexId>> segs;
   for (TetId t : members) {
@@ -138,7 +148,7 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
     const double *a = mesh.point(p), *b = mesh.point(q);
     const Point3 m = {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
     const double r = 0.5 * dist(a, b);
-    if (meets(m.data(), r)) region.push_back(pb.outside(pb.add_ball(m, r * (1 + kMargin))));
+    if (meets(m.data(), r)) add_outside(m, r * (1 + kMargin));
   }
 }
 
