@@ -40,6 +40,20 @@ class NodeList {
   NodeList() = default;
   NodeList(std::initializer_list<int> nodes) { assign(nodes.begin(), nodes.end()); }
   NodeList(const std::vector<int>& nodes) { assign(nodes.data(), nodes.data() + nodes.size()); }
+  NodeList(const NodeList&) = default;
+  NodeList& operator=(const NodeList&) = default;
+  // A moved-from list is empty (its heap part went with the move).
+  NodeList(NodeList&& o) noexcept : size_(o.size_), heap_(std::move(o.heap_)) {
+    std::copy(o.inline_, o.inline_ + kInline, inline_);
+    o.size_ = 0;
+  }
+  NodeList& operator=(NodeList&& o) noexcept {
+    std::copy(o.inline_, o.inline_ + kInline, inline_);
+    size_ = o.size_;
+    heap_ = std::move(o.heap_);
+    o.size_ = 0;
+    return *this;
+  }
   const int* begin() const noexcept { return size_ <= kInline ? inline_ : heap_.data(); }
   const int* end() const noexcept { return begin() + size_; }
   std::size_t size() const noexcept { return size_; }
