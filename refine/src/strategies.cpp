@@ -405,9 +405,9 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
   PlacementProblem out;
   out.torus = torus.has_value();
   solver::Problem& pb = out.problem;
-  // The members' vertices (ascending ids), and each face of a member tet with the tets
-  // on its two sides, its vertex ids sorted (in the members' order; a face shared by two
-  // members appears once, from the one with the smaller id).
+  // The members' vertices (ascending ids), and each face of a member tet -- its vertex
+  // ids sorted -- with the tets on its two sides, in the members' order (a face two
+  // members share appears once, from the one with the smaller id).
   std::vector<VertexId> site;
   std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> faces;
   site.reserve(4 * members.size());

@@ -627,7 +627,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       } else {
         if (!changed) {
           changed = true;
-          // (Resize, then copy by index: inserting a vector's own range into it is undefined.)
+          // (Grow, then copy by index: inserting a vector's own range into it is undefined.)
           const std::size_t from = box.signs;
           box.signs = static_cast<std::uint32_t>(ws.sign_used);
           ws.sign_used += np;

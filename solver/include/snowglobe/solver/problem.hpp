@@ -14,8 +14,8 @@
 // ((B+ xor B-) and slab) are all such formulas. Coordinates are doubles, hence exact
 // rationals; every decision the solver makes about them is exact.
 
-#include <array>
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <initializer_list>
 #include <string>
