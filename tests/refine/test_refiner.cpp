@@ -392,6 +392,14 @@ class BoundaryChecking final : public sr::SteinerStrategy {
     const auto bounded = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false,
                                                std::numeric_limits<std::size_t>::max(), ctx.boundary);
     EXPECT_EQ(plain.has_value(), bounded.has_value());
+    if (bounded) {
+      // No constraint twice: a repeated sphere only makes candidates on it exact ties.
+      const auto& prims = bounded->problem.primitives();
+      for (std::size_t a = 0; a < prims.size(); ++a)
+        for (std::size_t b = 0; b < a; ++b)
+          if (prims[a].kind == prims[b].kind && prims[a].v == prims[b].v && prims[a].s == prims[b].s && prims[a].w == prims[b].w)
+            ++repeated;
+    }
     if (plain && bounded) {
       collect(ctx.mesh);
       const ss::SolverResult r = ss::solve_branch_and_bound(bounded->problem);
@@ -423,7 +431,7 @@ class BoundaryChecking final : public sr::SteinerStrategy {
     }
     return inner_->place(ctx, t);
   }
-  int optimal = 0, constrained = 0, emptied = 0;
+  int optimal = 0, constrained = 0, emptied = 0, repeated = 0;
 
  private:
   bool inside_box(const double* x, double margin) const {
@@ -471,7 +479,7 @@ class BoundaryChecking final : public sr::SteinerStrategy {
 
 TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   const std::uint64_t seed = st::test_seed(22);
-  const sr::Point3 box = {1, 0.8, 0.6};
+  const sr::Point3 box = {1, 0.75, 0.5};  // dyadic: cocircular boundary points are exact, so are repeated balls
   sc::Delaunay dt;
   dt.insert_range(box_points(20, seed, box[0], box[1], box[2]));
   sr::RefineParams params;
@@ -483,6 +491,7 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
               static_cast<unsigned long long>(seed), strategy.optimal, strategy.constrained, strategy.emptied);
   EXPECT_GE(strategy.constrained, 20);
   EXPECT_GE(strategy.emptied, 3);
+  EXPECT_EQ(strategy.repeated, 0) << "placement problems with a repeated primitive";
   EXPECT_EQ(r.quality.poor_rho, 0u);
   EXPECT_EQ(r.quality.slivers, 0u);
   check_inside_box(dt, box[0], box[1], box[2]);
