@@ -61,3 +61,30 @@ TEST(ProblemIo, ErrorsNameTheLine) {
   EXPECT_NE(error_of("sight 0 0 0\n").find("p.txt:1: unknown statement 'sight'"), std::string::npos);
   EXPECT_THROW(ss::read_problem("/nonexistent/problem.txt"), ss::ProblemParseError);
 }
+
+// Formula children: inline up to three, on the heap beyond; copies keep them and a
+// moved-from list is empty (a dangling heap pointer with the old size would not be).
+TEST(Problem, FormulaChildLists) {
+  ss::Problem p;
+  const int b = p.add_ball({0, 0, 0}, 1), h = p.add_halfspace({0, 0, 1}, 0.5);
+  std::vector<int> leaves;
+  for (int i = 0; i < 5; ++i) leaves.push_back(i % 2 ? p.inside(b) : p.outside(h));
+  const int small = p.all_of({leaves[0], leaves[1]});
+  const int large = p.any_of(leaves);
+  const auto& kids_small = p.nodes()[static_cast<std::size_t>(small)].children;
+  const auto& kids_large = p.nodes()[static_cast<std::size_t>(large)].children;
+  EXPECT_EQ(std::vector<int>(kids_small.begin(), kids_small.end()), (std::vector<int>{leaves[0], leaves[1]}));
+  EXPECT_EQ(std::vector<int>(kids_large.begin(), kids_large.end()), leaves);
+  for (const std::vector<int>& v : {std::vector<int>{4, 5}, std::vector<int>{1, 2, 3, 4, 5}}) {
+    ss::NodeList a(v);
+    ss::NodeList copy = a;
+    EXPECT_EQ(std::vector<int>(copy.begin(), copy.end()), v);
+    const ss::NodeList moved = std::move(a);
+    EXPECT_EQ(std::vector<int>(moved.begin(), moved.end()), v);
+    EXPECT_TRUE(a.empty());  // NOLINT(bugprone-use-after-move): the contract under test
+    EXPECT_EQ(a.begin(), a.end());
+    ss::NodeList assigned{9};
+    assigned = std::move(copy);
+    EXPECT_EQ(std::vector<int>(assigned.begin(), assigned.end()), v);
+  }
+}
