@@ -253,7 +253,7 @@ int run_mesh(const std::vector<std::string>& args) {
               static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
   if (st.solves)
     std::printf("snow globe  %llu built, %llu absent, %llu torus fallbacks, %llu empty picking regions, %llu sigma relaxations, %llu optimizer failures; "
-                "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated (then %llu signs decided in MPFR, %llu exactly), %.3f s\n",
+                "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated (then %llu signs decided in MPFR, %llu exactly), %llu approximate, %.3f s\n",
                 static_cast<unsigned long long>(st.snow_globes_built), static_cast<unsigned long long>(st.snow_globes_absent),
                 static_cast<unsigned long long>(st.torus_fallbacks), static_cast<unsigned long long>(st.picking_empty),
                 static_cast<unsigned long long>(st.sigma_relaxations), static_cast<unsigned long long>(st.optimizer_failed),
@@ -261,7 +261,7 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<double>(st.solver_forbidden) / static_cast<double>(st.solves),
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
                 static_cast<unsigned long long>(st.solver_mpfr_signs), static_cast<unsigned long long>(st.solver_exact_signs),
-                st.solver_seconds);
+                static_cast<unsigned long long>(st.solver_approximate), st.solver_seconds);
   std::printf("mesh        %zu vertices, %zu tets (%zu flat boundary tets left out)\n", q.vertices, q.tets,
               r.flat_boundary_tets.size());
   std::printf("quality     dihedral [%.2f, %.2f] deg, max rho %.4f, min sigma %.5f (normalised %.4f)\n",

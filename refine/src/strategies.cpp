@@ -305,6 +305,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       st.solver_candidates += r.stats.candidates;
       st.solver_escalated += r.stats.escalated;
       st.solver_mpfr_signs += r.stats.decided_in_mpfr;
+      st.solver_approximate += r.approximate;
       st.solver_exact_signs += r.stats.exact_signs;
       st.solver_seconds += r.stats.seconds;
       st.solver_sites += pp->problem.sites().size();

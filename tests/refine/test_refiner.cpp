@@ -501,6 +501,35 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   EXPECT_GT(r.stats.optimizer_failed, 0u);
 }
 
+// The torus placements' small box budget is the only source of approximate answers
+// (a good feasible point, a wider certified enclosure); without the torus fallback
+// every solve is exact.
+TEST(Refiner, OnlyTorusPlacementsAreApproximate) {
+  const std::uint64_t seed = st::test_seed(24);
+  for (bool torus : {true, false}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(60, seed));
+    sr::RefineParams params;
+    params.strategy = sr::StrategyKind::SnowGlobeDistance;
+    params.torus_fallback = torus;
+    const sr::RefineResult r = sr::refine(dt, params);
+    ASSERT_FALSE(r.budget_exhausted);
+    std::printf("torus fallback %s: %llu torus placements, %llu of %llu solves approximate\n", torus ? "on" : "off",
+                static_cast<unsigned long long>(r.stats.torus_fallbacks), static_cast<unsigned long long>(r.stats.solver_approximate),
+                static_cast<unsigned long long>(r.stats.solves));
+    if (torus) {
+      EXPECT_GT(r.stats.torus_fallbacks, 0u);
+      EXPECT_GT(r.stats.solver_approximate, 0u);
+    } else {
+      EXPECT_EQ(r.stats.torus_fallbacks, 0u);
+      EXPECT_EQ(r.stats.solver_approximate, 0u);
+    }
+    EXPECT_LT(r.stats.solver_approximate, r.stats.solves);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.slivers, 0u);
+  }
+}
+
 TEST(Refiner, MinimumDihedralAngleBound) {
   const std::uint64_t seed = st::test_seed(23);
   for (sr::StrategyKind kind : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance}) {

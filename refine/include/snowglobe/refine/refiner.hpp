@@ -134,6 +134,9 @@ struct RefineStats {
   // Optimizer statistics summed over the strategy's solves.
   std::uint64_t solves = 0, solver_combinations = 0, solver_candidates = 0, solver_escalated = 0;
   std::uint64_t solver_mpfr_signs = 0, solver_exact_signs = 0;  // signs past the double intervals
+  // Solves answered with SolverResult::approximate (torus placements, whose small box
+  // budget leaves a good feasible point and a wider certified value enclosure).
+  std::uint64_t solver_approximate = 0;
   std::uint64_t solver_sites = 0, solver_forbidden = 0;
   double solver_seconds = 0;
   double seconds = 0;
