@@ -86,7 +86,10 @@ class Problem {
   int add_site(const Vec3& p);
   // Weighted plane distances w |n.x - d| (w > 0; n need not be unit).
   int add_weighted_plane(const Vec3& n, double d, double w);
-  // Primitives (their boundary surfaces are what constraints can make active).
+  // Primitives (their boundary surfaces are what constraints can make active). Each
+  // call adds one, even an exact copy of an earlier one: reuse the index instead -- a
+  // repeated surface changes no answer, but every candidate on it becomes a tie that
+  // only rational arithmetic decides (refinement's placement problems avoid them).
   int add_ball(const Vec3& centre, double radius);
   int add_halfspace(const Vec3& normal, double offset);
   // The solid spindle torus of the segment ab (DESIGN.md section 3, the no-snow-globe
