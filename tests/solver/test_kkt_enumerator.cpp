@@ -376,6 +376,56 @@ TEST(KktEnumerator, BranchAndBoundUnderHalfspacesEqualsBruteForce) {
   std::printf("[ halfspace] %ld instances, %d active halfspaces at the optima\n", instances, on_a_plane);
   EXPECT_GT(on_a_plane, instances / 4);
 }
+// Branch and bound decides each conjunct of the region from its primitives' signs on a
+// box: memoised per sign pattern for up to six primitives, by walking the formula for
+// more. Random nested formulas (unions, intersections, negations, repeated leaves) over
+// 2-9 balls and halfspaces as one conjunct beside the bounding ball, against brute force.
+TEST(KktEnumerator, BranchAndBoundOnNestedConjunctsEqualsBruteForce) {
+  st::Rng rng(st::test_seed(4217));
+  const long instances = st::scaled(1000);
+  long optimal = 0, wide = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    for (int i = 0; i < 3 + static_cast<int>(k % 3); ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+    const int bound = p.add_ball({0, 0, 0}, 1.0);
+    const int np = 2 + static_cast<int>(k % 8);
+    std::vector<int> pool;
+    for (int j = 0; j < np; ++j) {
+      const int prim = j % 3 == 2 ? p.add_halfspace({rng.uniform(-1, 1), rng.uniform(-1, 1), 1}, rng.uniform(-0.5, 0.5))
+                                  : p.add_ball({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)}, rng.uniform(0.3, 0.9));
+      pool.push_back(rng.uniform(0, 1) < 0.5 ? p.inside(prim) : p.outside(prim));
+    }
+    // Every leaf folded in (so the conjunct tests all np primitives), with negations and
+    // a repeated earlier leaf now and then.
+    int acc = pool[0];
+    for (int j = 1; j < np; ++j) {
+      int leaf = pool[static_cast<std::size_t>(j)];
+      if (rng.uniform(0, 1) < 0.3) leaf = p.any_of({leaf, pool[static_cast<std::size_t>(rng.uniform(0, 1) * j) % static_cast<std::size_t>(j)]});
+      acc = rng.uniform(0, 1) < 0.5 ? p.all_of({acc, leaf}) : p.any_of({acc, leaf});
+      if (rng.uniform(0, 1) < 0.25) acc = p.negation(acc);
+    }
+    pool.push_back(acc);
+    p.set_feasible_region(p.all_of({p.inside(bound), pool.back()}));
+    const ss::SolverResult brute = ss::solve_brute_force(p);
+    expect_same(ss::solve_branch_and_bound(p), brute, k, "branch and bound vs brute force (nested conjuncts)");
+    optimal += brute.status == Status::Optimal;
+    std::vector<int> used;
+    std::vector<int> stack{pool.back()};
+    while (!stack.empty()) {
+      const ss::Formula& f = p.nodes()[static_cast<std::size_t>(stack.back())];
+      stack.pop_back();
+      if (f.op == ss::Formula::Op::Inside || f.op == ss::Formula::Op::Outside) used.push_back(f.primitive);
+      else stack.insert(stack.end(), f.children.begin(), f.children.end());
+    }
+    std::sort(used.begin(), used.end());
+    wide += std::unique(used.begin(), used.end()) - used.begin() > 6;
+  }
+  std::printf("[ nested   ] %ld instances, %ld optimal, %ld with a conjunct of more than six primitives\n", instances,
+              optimal, wide);
+  EXPECT_GT(optimal, instances / 3);
+  EXPECT_GT(wide, 0);
+}
+
 TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
   st::Rng rng(st::test_seed(4202));
   const long instances = st::scaled(10000);
