@@ -213,6 +213,15 @@ class PackedSet {
   std::size_t size_ = 0;
 };
 
+// What a box's sign test of one primitive reads. Ball: centre v, the thresholds a, b
+// the rounded squared-distance range is compared with (r² enclosed, margins included).
+// Halfspace: normal v, offset a, |offset| b. Torus (kind 2): tested from the inputs.
+struct SignRecord {
+  double v[3];
+  double a, b;
+  int kind;
+};
+
 // A heap entry: (upper bound, index) into the stored boxes, so that sifting moves 16
 // bytes instead of a whole box.
 struct Entry {
@@ -268,6 +277,7 @@ struct Workspace {
   std::vector<std::int8_t> tables;
   std::vector<std::uint32_t> table_at;
   std::vector<double> radius2_lo, radius2_hi;
+  std::vector<SignRecord> records;
   std::vector<int> conjunct_nodes, conjunct_convex, stack;
   Lists conjunct_primitives, primitive_conjuncts;
   std::vector<char> undecided, conjunct_mark;
@@ -342,34 +352,55 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       radius2_lo[j] = r2.lo();
       radius2_hi[j] = r2.hi();
     }
-  auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) {
+  auto torus_box_sign = [&](std::size_t j, const double* lo, const double* hi) {
+    const V3<DI> x = local_box(lo, hi);
+    const V3<DI> d = sub(x, in.TM[j]);
+    const DI dd = sqr(d[0]) + sqr(d[1]) + sqr(d[2]);
+    const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));
+    const Sgn sg = torus_side(sgn(E), sgn(G));
+    return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
+  };
+  // Each primitive's box test data in one 48-byte record (the Primitive and the ball
+  // radii arrays were three loads from three places per test).
+  std::vector<SignRecord>& records = ws.records;
+  records.resize(np);
+  for (std::size_t j = 0; j < np; ++j) {
     const Primitive& q = problem.primitives()[j];
+    SignRecord& r = records[j];
+    r.v[0] = q.v[0], r.v[1] = q.v[1], r.v[2] = q.v[2];
+    r.kind = q.kind == Primitive::Kind::Ball ? 0 : (q.kind == Primitive::Kind::Halfspace ? 1 : 2);
     if (q.kind == Primitive::Kind::Ball) {
+      // The margins of widen_down(min) > r²_hi and widen_up(max) < r²_lo, moved onto
+      // the thresholds: (1 + 2 kRel) covers 1 / (1 - kRel), and the rounding of these
+      // products is far below the margin.
+      r.a = (radius2_lo[j] - kAbs) * (1 - 2 * kRel);
+      r.b = (radius2_hi[j] + kAbs) * (1 + 2 * kRel);
+    } else {
+      r.a = q.s;
+      r.b = std::fabs(q.s);
+    }
+  }
+  auto primitive_sign = [&](std::size_t j, const double* lo, const double* hi) __attribute__((always_inline)) {
+    const SignRecord& q = records[j];
+    if (q.kind == 0) {
       // distance2_range, branch-free (a > 0 implies b > 0): ball signs are most of the
       // box work on problems with many forbidden regions, and their branches mispredict.
       double mn = 0, mx = 0;
       for (int k = 0; k < 3; ++k) {
-        const double a = lo[k] - q.v[static_cast<std::size_t>(k)], b = hi[k] - q.v[static_cast<std::size_t>(k)];
+        const double a = lo[k] - q.v[k], b = hi[k] - q.v[k];
         const double a2 = a * a, b2 = b * b;
         mx += a2 > b2 ? a2 : b2;
         mn += (a > 0 ? a2 : 0.0) + (b < 0 ? b2 : 0.0);
       }
-      const int out = widen_down(mn) > radius2_hi[j];
-      const int in_ = widen_up(mx) < radius2_lo[j];
+      const int out = mn > q.b;
+      const int in_ = mx < q.a;
       return out - in_;
     }
-    if (q.kind == Primitive::Kind::Torus) {
-      const V3<DI> x = local_box(lo, hi);
-      const V3<DI> d = sub(x, in.TM[j]);
-      const DI dd = sqr(d[0]) + sqr(d[1]) + sqr(d[2]);
-      const auto [E, G] = torus_polynomials(in, j, dd, dot(d, in.TW[j]));
-      const Sgn sg = torus_side(sgn(E), sgn(G));
-      return sg == Sgn::Neg ? -1 : (sg == Sgn::Pos ? 1 : 0);
-    }
+    if (q.kind == 2) return torus_box_sign(j, lo, hi);
     // n.x - d: the extreme corners per axis; error <= 4u (sum |n_k x_k| + |d|).
-    double mn = -q.s, mx = -q.s, mag = std::fabs(q.s);
+    double mn = -q.a, mx = -q.a, mag = q.b;
     for (int k = 0; k < 3; ++k) {
-      const double a = q.v[static_cast<std::size_t>(k)] * lo[k], b = q.v[static_cast<std::size_t>(k)] * hi[k];
+      const double a = q.v[k] * lo[k], b = q.v[k] * hi[k];
       mn += std::min(a, b);
       mx += std::max(a, b);
       mag += std::max(std::fabs(a), std::fabs(b));
@@ -591,8 +622,8 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         const double mx = std::max(ax2, bx2) + std::max(ay2, by2) + std::max(az2, bz2);
         const double mn = ((ax > 0 ? ax2 : 0.0) + (bx < 0 ? bx2 : 0.0)) + ((ay > 0 ? ay2 : 0.0) + (by < 0 ? by2 : 0.0)) +
                           ((az > 0 ? az2 : 0.0) + (bz < 0 ? bz2 : 0.0));
-        range_lo[q] = std::max(0.0, widen_down(mn));
-        range_hi[q] = widen_up(mx);
+        range_lo[q] = mn;  // rounded: the margins go onto ub and keep_limit
+        range_hi[q] = mx;
       }
       // The two smallest single-site bounds, without branches (they mispredict).
       double h1 = INFINITY, h2 = INFINITY;
@@ -605,7 +636,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         h1 = below1 ? h : h1;
         q1 = below1 ? q : q1;
       }
-      ub = h1;
+      ub = widen_up(h1);
     }
     if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
       // The nearer of the two sites with the smallest single-site bounds bounds F too,
@@ -684,10 +715,14 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     int* const kept_site = ws.site_scratch.data();
     std::uint32_t* const still_pos = ws.pos_scratch.data();
     std::size_t kept_sites = 0;
+    // A site whose distance exceeds ub everywhere in the box is nowhere nearest in it
+    // (site ranges are rounded: the margin of widen_down moves onto the limit, 1 + 2 kRel
+    // covering 1 / (1 - kRel); plane ranges are enclosures already).
+    const double keep_limit = planes ? ub : (ub + kAbs) * (1 + 2 * kRel);
     for (std::uint32_t q = 0; q < ns; ++q) {
       kept_site[kept_sites] = box_sites[q];
       still_pos[kept_sites] = q;
-      kept_sites += range_lo[q] <= ub;
+      kept_sites += range_lo[q] <= keep_limit;
     }
     const std::span<const int> still_sites(kept_site, kept_sites);
     // The centre, if certainly feasible, bounds the optimum from below. Its score first:
@@ -713,7 +748,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         }
         value = std::max(0.0, widen_down(d2));
       }
-      bool certain = value > point_bound;
+      // (A centre no better than the incumbent raises no bound; with a torus the best
+      // centre may become the answer, so it is tracked anyway.)
+      bool certain = value > point_bound && (has_torus || value > e.incumbent());
       if (certain && !still_surfaces.empty()) {
         std::copy_n(sign_pool.begin() + static_cast<std::ptrdiff_t>(box.signs), np, at_centre.begin());
         for (int j : still_surfaces) {

@@ -162,23 +162,39 @@ Inputs<T> make_inputs(const Problem& pr) {
 // the sums and differences of the systems then lose precision relative to the ball's
 // radius instead of to the coordinates' magnitude -- for a globe of radius 1e-3 at
 // distance 1 from the origin, enclosures a thousand to a million times narrower.
-inline void shift_inputs(Inputs<DI>& in, const Problem& pr, const Vec3& o) {
+inline Inputs<DI> shifted_inputs(const Problem& pr, const Vec3& o) {
+  // Built in one pass: make_inputs and then a shift computed most entries twice.
+  Inputs<DI> in = empty_inputs<DI>(pr);
   const V3<DI> O{DI(o[0]), DI(o[1]), DI(o[2])};
-  for (std::size_t i = 0; i < in.N.size(); ++i) in.Nd[i] = in.Nd[i] - dot(in.N[i], O);
+  for (std::size_t i = 0; i < in.N.size(); ++i) {
+    fill_objective(in, pr, i);
+    in.Nd[i] = in.Nd[i] - dot(in.N[i], O);
+  }
   for (std::size_t i = 0; i < in.P.size(); ++i) {
-    in.P[i] = sub(in.P[i], O);
+    const Vec3& p = pr.sites()[i];
+    in.P[i] = sub(V3<DI>{DI(p[0]), DI(p[1]), DI(p[2])}, O);
     in.P2[i] = dot(in.P[i], in.P[i]);
   }
   for (std::size_t j = 0; j < in.C.size(); ++j) {
     const Primitive& q = pr.primitives()[j];
-    if (q.kind == Primitive::Kind::Halfspace) {
-      in.Cterm[j] = in.Cterm[j] - dot(in.C[j], O);  // n.(x - o) <= d - n.o
+    if (q.kind == Primitive::Kind::Torus) {
+      fill_primitive(in, pr, j);
+      in.C[j] = sub(in.C[j], O);
+      in.TM[j] = sub(in.TM[j], O);
       continue;
     }
-    in.C[j] = sub(in.C[j], O);
-    if (q.kind == Primitive::Kind::Ball) in.Cterm[j] = dot(in.C[j], in.C[j]) - sqr(DI(q.s));
-    else in.TM[j] = sub(in.TM[j], O);
+    const V3<DI> c{DI(q.v[0]), DI(q.v[1]), DI(q.v[2])};
+    const bool ball = q.kind == Primitive::Kind::Ball;
+    in.ball[j] = ball;
+    if (ball) {
+      in.C[j] = sub(c, O);
+      in.Cterm[j] = dot(in.C[j], in.C[j]) - sqr(DI(q.s));
+    } else {
+      in.C[j] = c;
+      in.Cterm[j] = DI(q.s) - dot(c, O);  // n.(x - o) <= d - n.o
+    }
   }
+  return in;
 }
 
 // The torus's two polynomials at x (d = x - m): E = |d|² - |w|²/4 and
@@ -858,11 +874,10 @@ TorusRoots krawczyk_roots(Sys&& sys, const V3<DI>& box, double tiny, std::uint64
 class Enumerator {
  public:
   Enumerator(const Problem& p, const SolverOptions& o, int bounding)
-      : pr_(p), opt_(o), din_(make_inputs<DI>(p)) {
+      : pr_(p), opt_(o), din_(shifted_inputs(p, p.primitives()[static_cast<std::size_t>(bounding)].v)) {
     const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
     bound_ = {b.v, b.s};
     origin_ = b.v;
-    shift_inputs(din_, p, origin_);
     local_bound_ = {{0, 0, 0}, b.s};
   }
 
@@ -959,7 +974,7 @@ class Enumerator {
   };
   void set_local(const LocalBox* box) { local_ = box; }
   // The problem's inputs in double intervals, in the frame centred at origin()
-  // (shift_inputs; shared with branch and bound's box bounds).
+  // (shifted_inputs; shared with branch and bound's box bounds).
   const Inputs<DI>& inputs() const { return din_; }
   const Vec3& origin() const { return origin_; }
   // A world point (or box corner) in the inputs' frame, enclosed.
