@@ -71,11 +71,18 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
     const double a = x[0] - s[0], b = x[1] - s[1], c = x[2] - s[2];
     return a * a + b * b + c * c;
   };
-  double corner[8][3], dp[8], dq[8], best = 0;
+  // Corner c takes hi on axis k when bit k of c is set. Its squared distances are sums
+  // of per-axis squares, added in the order d2 adds them (the same rounded values).
+  double sp[3][2], sq[3][2];
+  for (int k = 0; k < 3; ++k) {
+    const double a = lo[k] - p[k], b = hi[k] - p[k], c = lo[k] - q[k], d = hi[k] - q[k];
+    sp[k][0] = a * a, sp[k][1] = b * b, sq[k][0] = c * c, sq[k][1] = d * d;
+  }
+  double dp[8], dq[8], best = 0;
   for (int c = 0; c < 8; ++c) {
-    for (int k = 0; k < 3; ++k) corner[c][k] = (c >> k) & 1 ? hi[k] : lo[k];
-    dp[c] = d2(corner[c], p);
-    dq[c] = d2(corner[c], q);
+    const int i = c & 1, j = (c >> 1) & 1, k = c >> 2;
+    dp[c] = sp[0][i] + sp[1][j] + sp[2][k];
+    dq[c] = sq[0][i] + sq[1][j] + sq[2][k];
     best = std::max(best, std::min(dp[c], dq[c]));
   }
   best = widen_up(best);
@@ -106,7 +113,8 @@ double nearer_of_two_bound(const double* lo, const double* hi, const double* p, 
     const double t = g0 / (g0 - g1);
     const double dt = (e0 + e1) / (std::fabs(g0 - g1) - e0 - e1) + 4 * u;  // > 0: |g0|, |g1| exceed e0, e1
     const double len = hi[k] - lo[k];
-    double x[3] = {corner[c][0], corner[c][1], corner[c][2]};
+    double x[3];
+    for (int a = 0; a < 3; ++a) x[a] = (c >> a) & 1 ? hi[a] : lo[a];
     x[k] = lo[k] + t * len;
     const double dx = dt * len + 4 * u * (std::fabs(lo[k]) + std::fabs(hi[k]));
     const double v = std::max(d2(x, p), d2(x, q));

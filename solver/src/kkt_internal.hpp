@@ -1062,8 +1062,23 @@ class Enumerator {
   Sgn minimal_interval(const V3<DI>& x, const std::vector<int>& K, const DI& score) const {
     auto in_K = [&](std::size_t i) { return std::find(K.begin(), K.end(), static_cast<int>(i)) != K.end(); };
     if (!din_.planes) {
+      // Most sites are decided by the range of |x - p|² from the endpoints in plain
+      // doubles (three rounded squares of rounded differences, summed: relative error
+      // below 6u, covered by the margin), the interval arithmetic only for the rest: it
+      // cost five times as much, on every site, for each candidate outside a leaf box.
+      constexpr double kRel = 4e-15, kAbs = 1e-300;
       for (std::size_t i = 0; i < din_.P.size(); ++i) {
         if (in_K(i)) continue;
+        double lo2 = 0, hi2 = 0;
+        for (std::size_t k = 0; k < 3; ++k) {
+          // The difference's range; a rounded difference keeps its exact sign.
+          const double a = x[k].lo() - din_.P[i][k].hi(), b = x[k].hi() - din_.P[i][k].lo();
+          const double a2 = a * a, b2 = b * b;
+          hi2 += std::max(a2, b2);
+          lo2 += a > 0 ? a2 : (b < 0 ? b2 : 0.0);
+        }
+        if (hi2 * (1 + kRel) + kAbs < score.lo()) return Sgn::Neg;
+        if (lo2 * (1 - kRel) - kAbs > score.hi()) continue;
         const Sgn sg = sgn(dot(sub(x, din_.P[i]), sub(x, din_.P[i])) - score);
         if (sg != Sgn::Pos) return sg == Sgn::Neg ? Sgn::Neg : Sgn::Unknown;
       }
