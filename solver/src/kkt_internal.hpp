@@ -162,9 +162,19 @@ Inputs<T> make_inputs(const Problem& pr) {
 // the sums and differences of the systems then lose precision relative to the ball's
 // radius instead of to the coordinates' magnitude -- for a globe of radius 1e-3 at
 // distance 1 from the origin, enclosures a thousand to a million times narrower.
-inline Inputs<DI> shifted_inputs(const Problem& pr, const Vec3& o) {
-  // Built in one pass: make_inputs and then a shift computed most entries twice.
-  Inputs<DI> in = empty_inputs<DI>(pr);
+// Fills `in` (whatever it held: every entry a solve reads is overwritten, and its
+// vectors keep their capacity, so storage reused between solves costs no allocation).
+inline void shifted_inputs(Inputs<DI>& in, const Problem& pr, const Vec3& o) {
+  in.planes = !pr.weighted_planes().empty();
+  const std::size_t n = in.planes ? pr.weighted_planes().size() : pr.sites().size(), np = pr.primitives().size();
+  in.N.resize(in.planes ? n : 0);
+  in.Nd.resize(in.planes ? n : 0);
+  in.P.resize(in.planes ? 0 : n);
+  in.P2.resize(in.planes ? 0 : n);
+  for (auto* v : {&in.C, &in.TM, &in.TW}) v->resize(np);
+  for (auto* v : {&in.Cterm, &in.TWW, &in.TS2}) v->resize(np);
+  in.ball.resize(np);
+  in.torus.resize(np);
   const V3<DI> O{DI(o[0]), DI(o[1]), DI(o[2])};
   for (std::size_t i = 0; i < in.N.size(); ++i) {
     fill_objective(in, pr, i);
@@ -175,7 +185,7 @@ inline Inputs<DI> shifted_inputs(const Problem& pr, const Vec3& o) {
     in.P[i] = sub(V3<DI>{DI(p[0]), DI(p[1]), DI(p[2])}, O);
     in.P2[i] = dot(in.P[i], in.P[i]);
   }
-  for (std::size_t j = 0; j < in.C.size(); ++j) {
+  for (std::size_t j = 0; j < np; ++j) {
     const Primitive& q = pr.primitives()[j];
     if (q.kind == Primitive::Kind::Torus) {
       fill_primitive(in, pr, j);
@@ -183,9 +193,11 @@ inline Inputs<DI> shifted_inputs(const Problem& pr, const Vec3& o) {
       in.TM[j] = sub(in.TM[j], O);
       continue;
     }
+    // (The torus entries of the others are never read.)
     const V3<DI> c{DI(q.v[0]), DI(q.v[1]), DI(q.v[2])};
     const bool ball = q.kind == Primitive::Kind::Ball;
     in.ball[j] = ball;
+    in.torus[j] = 0;
     if (ball) {
       in.C[j] = sub(c, O);
       in.Cterm[j] = dot(in.C[j], in.C[j]) - sqr(DI(q.s));
@@ -194,7 +206,13 @@ inline Inputs<DI> shifted_inputs(const Problem& pr, const Vec3& o) {
       in.Cterm[j] = DI(q.s) - dot(c, O);  // n.(x - o) <= d - n.o
     }
   }
-  return in;
+}
+// Storage for the double-interval inputs, kept per thread between solves: refinement
+// runs thousands of small solves, and allocating and zeroing a dozen vectors for each
+// was about a twentieth of one.
+inline Inputs<DI>& spare_inputs() {
+  thread_local Inputs<DI> spare;
+  return spare;
 }
 
 // The torus's two polynomials at x (d = x - m): E = |d|² - |w|²/4 and
@@ -874,11 +892,17 @@ TorusRoots krawczyk_roots(Sys&& sys, const V3<DI>& box, double tiny, std::uint64
 class Enumerator {
  public:
   Enumerator(const Problem& p, const SolverOptions& o, int bounding)
-      : pr_(p), opt_(o), din_(shifted_inputs(p, p.primitives()[static_cast<std::size_t>(bounding)].v)) {
+      : pr_(p), opt_(o), din_(std::move(spare_inputs())) {
+    shifted_inputs(din_, p, p.primitives()[static_cast<std::size_t>(bounding)].v);
     const Primitive& b = p.primitives()[static_cast<std::size_t>(bounding)];
     bound_ = {b.v, b.s};
     origin_ = b.v;
     local_bound_ = {{0, 0, 0}, b.s};
+  }
+  Enumerator(const Enumerator&) = delete;
+  Enumerator& operator=(const Enumerator&) = delete;
+  ~Enumerator() {
+    if (din_.C.capacity() <= 4096 && din_.P.capacity() <= 4096) spare_inputs() = std::move(din_);
   }
 
   // One active set; for weighted planes, once per choice of the sides of the active planes.
