@@ -152,6 +152,31 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
   }
 }
 
+// A placement problem's parts that do not depend on sigma_bar, gathered once per poor
+// tet (placement_problem's contract): the snow-globe strategy poses up to five problems
+// for one tet (sigma_bar, no forbidden regions, sigma_bar halved three times), and
+// gathering the members, faces, sites and boundary constraints was most of building each.
+class PlacementBuilder {
+ public:
+  PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
+                   PlacementObjective objective, const BoundaryView* boundary);
+  // The problem for this sigma_bar (empty when the tet has no picking region, or no snow
+  // globe and the torus fallback is off). Copies the gathered base and adds the facets'
+  // forbidden regions (or, for Angle, their weighted planes).
+  std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets) const;
+
+ private:
+  const RefineParams& params_;
+  PlacementObjective objective_;
+  bool ready_ = false, torus_ = false;
+  std::optional<Ball> pick_, globe_;
+  solver::Problem base_;
+  std::vector<int> region_;               // base_'s conjuncts
+  std::vector<Point3> sites_;             // Angle: the sites, used when no facet can become a sliver
+  std::vector<ForbiddenRegion> regions_;  // the facets that can bound x's cavity, in the faces' order
+  std::size_t cavity_dropped_ = 0;        // facets that cannot
+};
+
 Placement circumcentre_of(const PoorTet& t) { return {t.circumcentre, Branch::Circumcenter}; }
 
 class CircumcenterStrategy final : public SteinerStrategy {
@@ -278,11 +303,10 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     RefineStats& st = ctx.stats;
     const double sigma_bar = ctx.params.sigma_bar;
     bool torus = false, no_problem = false;
+    const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr);
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
-      auto pp = placement_problem(ctx.mesh, ctx.params, t, objective_, sigma, forbid,
-                                  std::numeric_limits<std::size_t>::max(),
-                                  ctx.params.boundary_constraints ? ctx.boundary : nullptr);
+      auto pp = builder.problem(sigma, forbid, std::numeric_limits<std::size_t>::max());
       if (first) {
         const bool globe = snow_globe(t.p.data(), smallest_facet(t.p.data()), ctx.params.rho_bar).has_value();
         if (globe) ++st.snow_globes_built;
@@ -341,28 +365,31 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 
 }  // namespace
 
-std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
-                                                  const PoorTet& t, PlacementObjective objective,
-                                                  double sigma_bar, bool forbid, std::size_t max_facets,
-                                                  const BoundaryView* boundary) {
-  const auto pick = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
-  if (!pick) return std::nullopt;
+PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
+                                   PlacementObjective objective, const BoundaryView* boundary)
+    : params_(params), objective_(objective) {
+  pick_ = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
+  if (!pick_) return;
   const int opp = smallest_facet(t.p.data());
-  std::optional<Ball> globe = snow_globe(t.p.data(), opp, params.rho_bar);
+  globe_ = snow_globe(t.p.data(), opp, params.rho_bar);
   // Without a snow globe (section 5.2.1): the spindle torus of the shortest edge, whose
-  // interior is where the next round finds a snow globe. `globe` is then its bounding
+  // interior is where the next round finds a snow globe. `globe_` is then its bounding
   // ball (centred at the edge's midpoint, radius s + r), used only to gather sites and
   // facets; the region itself is the torus.
   std::optional<SpindleTorus> torus;
-  if (!globe) {
-    if (!params.torus_fallback) return std::nullopt;
+  if (!globe_) {
+    if (!params.torus_fallback) return;
     const int e = t.quality.shortest_edge_index;
     torus = spindle_torus(t.p[kTetEdges[e][0]].data(), t.p[kTetEdges[e][1]].data(), params.rho_bar);
     Ball bound;
     for (int k = 0; k < 3; ++k) bound.centre[k] = 0.5 * (torus->a[k] + torus->b[k]);
     bound.radius = torus->axis_offset + torus->radius;
-    globe = bound;
+    globe_ = bound;
   }
+  const Ball& pick = *pick_;
+  const Ball& globe = *globe_;
+  ready_ = true;
+  torus_ = torus.has_value();
 
   // Circumballs of the tets looked at, each computed once (the member search and the
   // faces' test below both need them). valid: finite tet with a circumcentre. A
@@ -395,7 +422,7 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       if (circumballs.contains(u)) continue;  // seen
       Circumball& b = circumball(u);
       if (!b.valid) continue;
-      if (!balls_meet(b.c, b.r, pick->centre.data(), pick->radius) || !balls_meet(b.c, b.r, globe->centre.data(), globe->radius))
+      if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;
       b.member = true;
       members.push_back(u);
@@ -403,9 +430,6 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
     }
   }
 
-  PlacementProblem out;
-  out.torus = torus.has_value();
-  solver::Problem& pb = out.problem;
   // The members' vertices (ascending ids), and each face of a member tet -- its vertex
   // ids sorted -- with the tets on its two sides, in the members' order (a face two
   // members share appears once, from the one with the smaller id).
@@ -439,67 +463,44 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       }
       const Circumball& b = circumball(u);
       if (!b.valid) return true;
-      const double reach = dist(b.c, pick->centre.data()) + pick->radius;
+      const double reach = dist(b.c, pick.centre.data()) + pick.radius;
       if (!(reach < b.r * (1 - 1e-9))) all_contain = false;
-      if (balls_meet(b.c, b.r, pick->centre.data(), pick->radius) && balls_meet(b.c, b.r, globe->centre.data(), globe->radius))
+      if (balls_meet(b.c, b.r, pick.centre.data(), pick.radius) && balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         any_meets = true;
     }
     return any_meets && !all_contain;
   };
-  std::vector<std::pair<double, ForbiddenRegion>> kept;
+  // Each potential sliver facet's forbidden region, computed with params.sigma_bar: only
+  // the slab's half-width depends on sigma_bar, and problem() recomputes it.
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {
-      ++out.forbidden_dropped;
+      ++cavity_dropped_;
       continue;
     }
-    const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
-    const double sig = objective == PlacementObjective::Distance ? sigma_bar : params.sigma_bar;
-    const auto fr = forbidden_region(a, b, c, params.rho_bar, sig > 0 ? sig : params.sigma_bar);
-    if (!fr) continue;
-    // Does the region (B+ ∪ B-) ∩ slab meet the search region (inside both balls)?
-    const double off = std::fabs(fr->normal[0] * pick->centre[0] + fr->normal[1] * pick->centre[1] +
-                                 fr->normal[2] * pick->centre[2] - fr->offset);
-    const double off_globe = std::fabs(fr->normal[0] * globe->centre[0] + fr->normal[1] * globe->centre[1] +
-                                       fr->normal[2] * globe->centre[2] - fr->offset);
-    const bool slab_meets = off <= (fr->half_width + pick->radius) * (1 + 1e-9) &&
-                            off_globe <= (fr->half_width + globe->radius) * (1 + 1e-9);
-    const bool balls = (balls_meet(fr->plus.centre.data(), fr->plus.radius, pick->centre.data(), pick->radius) ||
-                        balls_meet(fr->minus.centre.data(), fr->minus.radius, pick->centre.data(), pick->radius)) &&
-                       (balls_meet(fr->plus.centre.data(), fr->plus.radius, globe->centre.data(), globe->radius) ||
-                        balls_meet(fr->minus.centre.data(), fr->minus.radius, globe->centre.data(), globe->radius));
-    if (!slab_meets || !balls) {
-      ++out.forbidden_dropped;
-      continue;
-    }
-    kept.push_back({off, *fr});
+    if (auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar))
+      regions_.push_back(*fr);
   }
-  // Nearest the picking centre first (a stable order: faces are visited in the members' order).
-  std::stable_sort(kept.begin(), kept.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-  if (kept.size() > max_facets) {
-    out.forbidden_dropped += kept.size() - max_facets;
-    kept.resize(max_facets);
-  }
-  // (Room for what follows: the sites, the two balls, the forbidden regions, and a
-  // guess at the boundary's constraints.)
-  pb.reserve(site.size(), 2 + 4 * kept.size() + 16, 3 + 10 * kept.size() + 16);
+  // The sigma-independent part of every problem, in the order problem() appends to it:
+  // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
+  base_.reserve(site.size(), 2 + 4 * regions_.size() + 16, 3 + 10 * regions_.size() + 16);
   if (objective == PlacementObjective::Distance)
     for (VertexId v : site) {
       const double* p = mesh.point(v);
-      pb.add_site({p[0], p[1], p[2]});
+      base_.add_site({p[0], p[1], p[2]});
     }
-
+  else
+    for (VertexId v : site) sites_.push_back({mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]});
   // The smaller ball first: the solver's branch and bound starts from the first ball of
   // the conjunction.
-  std::vector<int> region;
   if (torus) {
-    region.push_back(pb.inside(pb.add_ball(pick->centre, pick->radius)));
-    region.push_back(pb.inside(pb.add_spindle_torus(torus->a, torus->b, torus->radius)));
+    region_.push_back(base_.inside(base_.add_ball(pick.centre, pick.radius)));
+    region_.push_back(base_.inside(base_.add_spindle_torus(torus->a, torus->b, torus->radius)));
   } else {
-    const bool globe_first = globe->radius <= pick->radius;
-    const Ball& first = globe_first ? *globe : *pick;
-    const Ball& second = globe_first ? *pick : *globe;
-    region.push_back(pb.inside(pb.add_ball(first.centre, first.radius)));
-    region.push_back(pb.inside(pb.add_ball(second.centre, second.radius)));
+    const bool globe_first = globe.radius <= pick.radius;
+    const Ball& first = globe_first ? globe : pick;
+    const Ball& second = globe_first ? pick : globe;
+    region_.push_back(base_.inside(base_.add_ball(first.centre, first.radius)));
+    region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
   }
   if (boundary) {
     auto in_domain = [&](TetId u) {
@@ -507,11 +508,55 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
       return b.in_domain == 1;
     };
-    add_boundary_constraints(mesh, *boundary, members, faces, in_domain, *pick, *globe, pb, region);
+    add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
   }
+}
+
+std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool forbid, std::size_t max_facets) const {
+  if (!ready_) return std::nullopt;
+  const Ball& pick = *pick_;
+  const Ball& globe = *globe_;
+  PlacementProblem out;
+  out.torus = torus_;
+  out.forbidden_dropped = cavity_dropped_;
+  const double sig = objective_ == PlacementObjective::Distance ? sigma_bar : params_.sigma_bar;
+  const double sigma = sig > 0 ? sig : params_.sigma_bar;
+  std::vector<std::pair<double, ForbiddenRegion>> kept;
+  for (ForbiddenRegion fr : regions_) {
+    // (forbidden_region's own expression, so that the slab is the same to the bit.)
+    const double lg = fr.shortest_edge;
+    fr.half_width = 3.0 * sigma * lg * lg * lg / fr.area;
+    // Does the region (B+ ∪ B-) ∩ slab meet the search region (inside both balls)?
+    const double off = std::fabs(fr.normal[0] * pick.centre[0] + fr.normal[1] * pick.centre[1] +
+                                 fr.normal[2] * pick.centre[2] - fr.offset);
+    const double off_globe = std::fabs(fr.normal[0] * globe.centre[0] + fr.normal[1] * globe.centre[1] +
+                                       fr.normal[2] * globe.centre[2] - fr.offset);
+    const bool slab_meets = off <= (fr.half_width + pick.radius) * (1 + 1e-9) &&
+                            off_globe <= (fr.half_width + globe.radius) * (1 + 1e-9);
+    const bool balls = (balls_meet(fr.plus.centre.data(), fr.plus.radius, pick.centre.data(), pick.radius) ||
+                        balls_meet(fr.minus.centre.data(), fr.minus.radius, pick.centre.data(), pick.radius)) &&
+                       (balls_meet(fr.plus.centre.data(), fr.plus.radius, globe.centre.data(), globe.radius) ||
+                        balls_meet(fr.minus.centre.data(), fr.minus.radius, globe.centre.data(), globe.radius));
+    if (!slab_meets || !balls) {
+      ++out.forbidden_dropped;
+      continue;
+    }
+    kept.push_back({off, fr});
+  }
+  // Nearest the picking centre first (a stable order: faces are visited in the members' order).
+  std::stable_sort(kept.begin(), kept.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  if (kept.size() > max_facets) {
+    out.forbidden_dropped += kept.size() - max_facets;
+    kept.resize(max_facets);
+  }
+  solver::Problem& pb = out.problem;
+  pb = base_;
+  pb.reserve(pb.sites().size(), pb.primitives().size() + 4 * kept.size(), pb.nodes().size() + 10 * kept.size() + 1);
+  std::vector<int> region = region_;
+  region.reserve(region.size() + kept.size());
   for (const auto& [unused, fr] : kept) {
     ++out.facets;
-    if (objective == PlacementObjective::Angle) {
+    if (objective_ == PlacementObjective::Angle) {
       // area / (3 l^3) * dist: with the unit normal, the weight is area / (3 l^3).
       const double l = fr.shortest_edge;
       pb.add_weighted_plane(fr.normal, fr.offset, fr.area / (3.0 * l * l * l));
@@ -521,15 +566,17 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
       region.push_back(pb.negation(node));
     }
   }
-  if (objective == PlacementObjective::Angle && pb.weighted_planes().empty()) {
-    // Nothing can become a sliver: maximise the distance instead.
-    for (VertexId v : site) {
-      const double* p = mesh.point(v);
-      pb.add_site({p[0], p[1], p[2]});
-    }
-  }
+  if (objective_ == PlacementObjective::Angle && pb.weighted_planes().empty())
+    for (const Point3& p : sites_) pb.add_site({p[0], p[1], p[2]});  // nothing can become a sliver: maximise the distance
   pb.set_feasible_region(pb.all_of(std::move(region)));
   return out;
+}
+
+std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
+                                                  const PoorTet& t, PlacementObjective objective,
+                                                  double sigma_bar, bool forbid, std::size_t max_facets,
+                                                  const BoundaryView* boundary) {
+  return PlacementBuilder(mesh, params, t, objective, boundary).problem(sigma_bar, forbid, max_facets);
 }
 
 std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind) {
