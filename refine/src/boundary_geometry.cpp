@@ -30,9 +30,49 @@ P3 cross(const P3& u, const P3& v) {
 double norm(const P3& u) { return std::sqrt(dot(u, u)); }
 
 // The filters below use a deliberately loose relative bound (1e-9, about 10^7 times the
-// rounding error of these few operations) instead of a derived one: they run a few
-// times per boundary element, and only the near-zero cases fall to rationals.
+// rounding error of these few operations) instead of a derived one; the near-zero
+// cases go to outward-rounded double intervals, and only those still undecided to
+// rationals. (Snow-globe points sit a relative 1e-9 outside the diametral balls they
+// avoid: every one used to reach the rationals, a fiftieth of a refinement's time.)
 constexpr double kLoose = 1e-9;
+
+// The diametral-ball forms, in any arithmetic T built from doubles by lift: negative iff
+// p is strictly inside. Edge ab: (p - a).(p - b). Triangle abc: with u = b - a,
+// v = c - a, w = u x v, q = p - a, the circumcentre is a + (|u|² (v x w) + |v|² (w x u))
+// / (2 |w|²), and p is inside iff |q|² |w|² - q.(|u|² (v x w) + |v|² (w x u)) < 0.
+template <class T, class Lift>
+std::array<T, 3> tsub(const double* p, const double* q, Lift lift) {
+  return {lift(p[0]) - lift(q[0]), lift(p[1]) - lift(q[1]), lift(p[2]) - lift(q[2])};
+}
+template <class T>
+T tdot(const std::array<T, 3>& u, const std::array<T, 3>& v) {
+  return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+}
+template <class T>
+std::array<T, 3> tcross(const std::array<T, 3>& u, const std::array<T, 3>& v) {
+  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+}
+template <class T, class Lift>
+T edge_form(const double* a, const double* b, const double* p, Lift lift) {
+  return tdot<T>(tsub<T>(p, a, lift), tsub<T>(p, b, lift));
+}
+template <class T, class Lift>
+T triangle_form(const double* a, const double* b, const double* c, const double* p, Lift lift) {
+  const std::array<T, 3> u = tsub<T>(b, a, lift), v = tsub<T>(c, a, lift), q = tsub<T>(p, a, lift);
+  const std::array<T, 3> w = tcross(u, v), vw = tcross(v, w), wu = tcross(w, u);
+  const T uu = tdot(u, u), vv = tdot(v, v);
+  std::array<T, 3> s;
+  for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
+  return tdot(q, q) * tdot(w, w) - tdot(q, s);
+}
+const auto lift_interval = [](double x) { return solver::DoubleInterval(x); };
+const auto lift_rational = [](double x) { return to_rational(x); };
+// Whether the form's enclosure lies strictly on one side of 0; `inside` then tells which.
+bool decided(const solver::DoubleInterval& f, bool& inside) {
+  if (f.hi() >= 0 && f.lo() <= 0) return false;
+  inside = f.hi() < 0;
+  return true;
+}
 
 // The double x as an exact rational test: whether r is a double, and which.
 bool exact_double(const Rational& r, double& out) {
@@ -56,7 +96,9 @@ bool in_diametral_ball(const double* a, const double* b, const double* p) {
   const double f = dot(u, v);
   const double mag = std::fabs(u[0] * v[0]) + std::fabs(u[1] * v[1]) + std::fabs(u[2] * v[2]);
   if (std::fabs(f) > kLoose * mag) return f < 0;
-  return rdot(rsub(p, a), rsub(p, b)) < 0;
+  bool inside;
+  if (decided(edge_form<solver::DoubleInterval>(a, b, p, lift_interval), inside)) return inside;
+  return edge_form<Rational>(a, b, p, lift_rational) < 0;
 }
 
 bool in_diametral_ball(const double* a, const double* b, const double* c, const double* p) {
@@ -73,12 +115,9 @@ bool in_diametral_ball(const double* a, const double* b, const double* c, const 
     const double mag = qq * ww + norm(q) * (uu * norm(vw) + vv * norm(wu));
     if (std::fabs(f) > kLoose * mag) return f < 0;
   }
-  const RV u = rsub(b, a), v = rsub(c, a), q = rsub(p, a), w = rcross(u, v);
-  const RV vw = rcross(v, w), wu = rcross(w, u);
-  const Rational uu = rdot(u, u), vv = rdot(v, v);
-  RV s;
-  for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
-  return rdot(q, q) * rdot(w, w) - rdot(q, s) < 0;
+  bool inside;
+  if (decided(triangle_form<solver::DoubleInterval>(a, b, c, p, lift_interval), inside)) return inside;
+  return triangle_form<Rational>(a, b, c, p, lift_rational) < 0;
 }
 
 bool snap_to_line(const double* a, const double* b, P3& p) {

@@ -10,11 +10,12 @@ namespace snowglobe::refine::detail {
 using P3 = std::array<double, 3>;
 
 // p strictly inside the diametral ball of segment ab: (p - a).(p - b) < 0. Exact
-// (double filter, rational fallback).
+// (double filter, then double intervals, rationals last).
 bool in_diametral_ball(const double* a, const double* b, const double* p);
 
 // p strictly inside the diametral ball of triangle abc (the smallest sphere through a,
-// b, c: centred at the circumcentre in the triangle's plane). Exact. abc not collinear.
+// b, c: centred at the circumcentre in the triangle's plane). Exact, staged as above.
+// abc not collinear.
 bool in_diametral_ball(const double* a, const double* b, const double* c, const double* p);
 
 // A double point exactly on the line ab (collinear, exactly) within a few ulps of p in

@@ -1,0 +1,103 @@
+// The exact diametral-ball tests (boundary_geometry.hpp) against an independent exact
+// oracle, on points placed at relative distances 0, 1e-15 ... 1e-6 from the sphere --
+// the band where the double filter cannot decide and the interval stage or the
+// rationals must (snow-globe points sit a relative 1e-9 outside the balls they avoid).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+
+#include "boundary_geometry.hpp"
+#include <snowglobe/solver/number.hpp>
+
+#include "support/random.hpp"
+
+namespace {
+
+using snowglobe::solver::Rational;
+using snowglobe::solver::to_rational;
+using R3 = std::array<Rational, 3>;
+
+R3 lift(const double* p) { return {to_rational(p[0]), to_rational(p[1]), to_rational(p[2])}; }
+Rational dot(const R3& u, const R3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
+R3 sub(const R3& u, const R3& v) { return {u[0] - v[0], u[1] - v[1], u[2] - v[2]}; }
+Rational det(const R3& a, const R3& b, const R3& c) {
+  return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+}
+
+// The triangle's circumcentre X from its defining equations, solved by Cramer's rule:
+// (X - a).u = |u|²/2, (X - a).v = |v|²/2, (X - a).(u x v) = 0. Inside iff |p - X| < |a - X|.
+bool oracle_triangle(const double* a, const double* b, const double* c, const double* p) {
+  const R3 A = lift(a), u = sub(lift(b), A), v = sub(lift(c), A);
+  const R3 w = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  const R3 rhs = {dot(u, u) / 2, dot(v, v) / 2, Rational(0)};
+  const Rational d = det(u, v, w);
+  R3 x;  // X - a, column k of the system replaced by the right-hand side
+  for (int k = 0; k < 3; ++k) {
+    R3 cu = u, cv = v, cw = w;
+    cu[k] = rhs[0], cv[k] = rhs[1], cw[k] = rhs[2];
+    x[k] = det(cu, cv, cw) / d;
+  }
+  const R3 X = {A[0] + x[0], A[1] + x[1], A[2] + x[2]};
+  const R3 q = sub(lift(p), X);
+  return dot(q, q) < dot(x, x);
+}
+
+bool oracle_edge(const double* a, const double* b, const double* p) {
+  const R3 A = lift(a), B = lift(b);
+  const R3 m = {(A[0] + B[0]) / 2, (A[1] + B[1]) / 2, (A[2] + B[2]) / 2};
+  const R3 q = sub(lift(p), m), h = sub(A, m);
+  return dot(q, q) < dot(h, h);
+}
+
+// A point at relative distance eps outside (eps < 0: inside) the sphere of centre c and
+// radius r, in a random direction, rounded to doubles.
+std::array<double, 3> near_sphere(snowglobe::testing::Rng& rng, const double* c, double r, double eps) {
+  double d[3], len = 0;
+  for (double& x : d) x = rng.uniform(-1, 1), len += x * x;
+  len = std::sqrt(len);
+  std::array<double, 3> p;
+  for (int k = 0; k < 3; ++k) p[k] = c[k] + r * (1 + eps) * d[k] / len;
+  return p;
+}
+
+TEST(BoundaryGeometry, DiametralBallsEqualAnExactOracleNearTheSphere) {
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(20261216));
+  const double eps[] = {0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-9, -1e-9, 1e-6, -1e-6};
+  const long n = snowglobe::testing::scaled(400);
+  int inside = 0, outside = 0;
+  for (long i = 0; i < n; ++i) {
+    double a[3], b[3], c[3];
+    for (int k = 0; k < 3; ++k) a[k] = rng.uniform(-1, 1), b[k] = rng.uniform(-1, 1), c[k] = rng.uniform(-1, 1);
+    // The circumcentre in doubles only places the test points; the oracle is exact.
+    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const double w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const double uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2], vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    const double ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    if (ww < 1e-6) continue;  // nearly collinear: outside the contract's spirit, not its letter
+    double cc[3];
+    for (int k = 0; k < 3; ++k) {
+      const double vw = v[(k + 1) % 3] * w[(k + 2) % 3] - v[(k + 2) % 3] * w[(k + 1) % 3];
+      const double wu = w[(k + 1) % 3] * u[(k + 2) % 3] - w[(k + 2) % 3] * u[(k + 1) % 3];
+      cc[k] = a[k] + (uu * vw + vv * wu) / (2 * ww);
+    }
+    const double r = std::sqrt((cc[0] - a[0]) * (cc[0] - a[0]) + (cc[1] - a[1]) * (cc[1] - a[1]) + (cc[2] - a[2]) * (cc[2] - a[2]));
+    const double m[3] = {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
+    const double h = 0.5 * std::sqrt(uu);
+    for (double e : eps) {
+      const auto p = near_sphere(rng, cc, r, e);
+      const bool expect = oracle_triangle(a, b, c, p.data());
+      ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(a, b, c, p.data()), expect)
+          << "triangle case " << i << ", eps " << e;
+      (expect ? inside : outside)++;
+      const auto q = near_sphere(rng, m, h, e);
+      ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(a, b, q.data()), oracle_edge(a, b, q.data()))
+          << "edge case " << i << ", eps " << e;
+    }
+  }
+  // Both answers occur, so a test that always says one of them fails.
+  EXPECT_GT(inside, n);
+  EXPECT_GT(outside, n);
+}
+
+}  // namespace
