@@ -2,6 +2,8 @@
 #include "kkt_internal.hpp"
 
 #include <algorithm>
+#include <array>
+#include <unordered_map>
 #include <set>
 #include <span>
 #include <cstdint>
@@ -238,6 +240,33 @@ struct Entry {
   bool operator<(const Entry& o) const { return ub < o.ub; }
 };
 
+// Memoised conjunct tables (solve_branch_and_bound) by formula shape: membership as a
+// function of the sign pattern depends on the shape alone.
+struct ShapeTables {
+  struct Shape {
+    std::array<std::uint8_t, 40> code{};
+    std::size_t len = 0;
+    bool operator==(const Shape& o) const {
+      return len == o.len && std::equal(code.begin(), code.begin() + static_cast<std::ptrdiff_t>(len), o.code.begin());
+    }
+  };
+  struct Hash {
+    std::size_t operator()(const Shape& s) const {
+      std::uint64_t h = 0xcbf29ce484222325ull;
+      for (std::size_t i = 0; i < s.len; ++i) h = (h ^ s.code[i]) * 0x100000001b3ull;
+      return static_cast<std::size_t>(h);
+    }
+  };
+  std::unordered_map<Shape, std::uint32_t, Hash> at;
+  std::vector<std::int8_t> tables;
+  // The offset of the shape's table of `size` entries, made (all `unset`) when new.
+  std::uint32_t table_of(const Shape& shape, std::size_t size, std::int8_t unset) {
+    const auto [it, fresh] = at.try_emplace(shape, static_cast<std::uint32_t>(tables.size()));
+    if (fresh) tables.resize(tables.size() + size, unset);
+    return it->second;
+  }
+};
+
 // Lists of ints in one array (list i is items[start[i], start[i + 1])), so that a
 // solve's per-conjunct and per-primitive lists cost no allocation of their own.
 struct Lists {
@@ -282,7 +311,6 @@ struct Workspace {
   std::vector<int> site_scratch, surface_scratch, signed_scratch, conjunct_scratch;
   std::vector<std::uint32_t> pos_scratch;  // the kept sites' positions in the box's site arrays
   std::vector<double> range_lo, range_hi;
-  std::vector<std::int8_t> tables;
   std::vector<std::uint32_t> table_at;
   std::vector<double> radius2_lo, radius2_hi;
   std::vector<SignRecord> records;
@@ -296,7 +324,6 @@ struct Workspace {
       v->clear();
     for (auto* v : {&range_lo, &range_hi}) v->clear();
     site_used = sign_used = 0;
-    tables.clear();
     queue.clear();
     boxes.clear();
     free_slots.clear();
@@ -476,17 +503,43 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   // conjunct tests a handful of primitives (a forbidden region four), so a table of
   // 3^m entries, filled as sign patterns occur, replaces walking its formula tree --
   // which every box did for each of its conjuncts, at its centre too.
+  // Conjuncts of one shape -- the same formula over their primitives taken in order, as
+  // every forbidden region is -- have the same table, so one per shape is kept per
+  // thread across solves (filling them anew in every solve was 2% of a refinement).
   constexpr std::size_t kTablePrimitives = 6;
   constexpr std::int8_t kUnset = -1;
-  std::vector<std::int8_t>& tables = ws.tables;
+  thread_local ShapeTables shapes;
+  if (shapes.tables.size() > (1u << 20)) shapes = ShapeTables{};  // a bound on what a thread keeps
+  std::vector<std::int8_t>& tables = shapes.tables;
   std::vector<std::uint32_t>& table_at = ws.table_at;
   table_at.assign(conjunct_nodes.size(), UINT32_MAX);
   for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) {
-    if (conjunct_primitives[c].size() > kTablePrimitives) continue;
+    const std::span<const int> prims = conjunct_primitives[c];
+    if (prims.size() > kTablePrimitives) continue;
+    // The shape: the conjunct's tree in preorder, each node's operation, an And's or
+    // Or's child count, a leaf's primitive as its rank among the conjunct's.
+    ShapeTables::Shape shape;
+    std::vector<int>& stack = ws.stack;
+    stack.assign(1, conjunct_nodes[c]);
+    bool fits = true;
+    while (!stack.empty() && fits) {
+      const Formula& f = problem.nodes()[static_cast<std::size_t>(stack.back())];
+      stack.pop_back();
+      fits = shape.len + 2 <= shape.code.size();
+      if (!fits) break;
+      shape.code[shape.len++] = static_cast<std::uint8_t>(f.op);
+      if (f.op == Formula::Op::Inside || f.op == Formula::Op::Outside) {
+        shape.code[shape.len++] = static_cast<std::uint8_t>(std::find(prims.begin(), prims.end(), f.primitive) - prims.begin());
+      } else {
+        fits = f.children.size() < 256;
+        shape.code[shape.len++] = static_cast<std::uint8_t>(f.children.size());
+        for (std::size_t k = f.children.size(); k-- > 0;) stack.push_back(f.children.begin()[k]);
+      }
+    }
+    if (!fits) continue;  // an unusually large conjunct: walked, not tabled
     std::size_t size = 1;
-    for (std::size_t i = 0; i < conjunct_primitives[c].size(); ++i) size *= 3;
-    table_at[c] = static_cast<std::uint32_t>(tables.size());
-    tables.resize(tables.size() + size, kUnset);
+    for (std::size_t i = 0; i < prims.size(); ++i) size *= 3;
+    table_at[c] = shapes.table_of(shape, size, kUnset);
   }
   auto classify = [&](int c, const int* signs) {
     const std::uint32_t at = table_at[static_cast<std::size_t>(c)];
