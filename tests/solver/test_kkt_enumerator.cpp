@@ -426,6 +426,33 @@ TEST(KktEnumerator, BranchAndBoundOnNestedConjunctsEqualsBruteForce) {
   EXPECT_GT(wide, 0);
 }
 
+// Branch and bound keeps one memoised table per conjunct shape, across solves: the
+// operations with each leaf's primitive as its rank among the conjunct's. Conjuncts with
+// the same operations over their primitives in another order (Or(in b0, out b1) and
+// Or(in b3, out b2)) must not share one; against brute force, in both orders and mixed.
+TEST(KktEnumerator, BranchAndBoundTablesSeparateShapesByPrimitiveOrder) {
+  st::Rng rng(st::test_seed(4233));
+  const long instances = st::scaled(300);
+  long optimal = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem p;
+    for (int i = 0; i < 4; ++i) p.add_site({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+    const int bound = p.add_ball({0, 0, 0}, 1.0);
+    int b[4];
+    for (int& j : b) j = p.add_ball({rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)}, rng.uniform(0.3, 0.8));
+    const int forward = p.any_of({p.inside(b[0]), p.outside(b[1])});
+    const int backward = p.any_of({p.inside(b[3]), p.outside(b[2])});
+    std::vector<int> region{p.inside(bound)};
+    if (k % 3 != 1) region.push_back(forward);
+    if (k % 3 != 0) region.push_back(backward);
+    p.set_feasible_region(p.all_of(region));
+    const ss::SolverResult brute = ss::solve_brute_force(p);
+    expect_same(ss::solve_branch_and_bound(p), brute, k, "branch and bound vs brute force (shapes by order)");
+    optimal += brute.status == Status::Optimal;
+  }
+  EXPECT_GT(optimal, instances / 2);
+}
+
 TEST(KktEnumerator, FilteredEqualsExactAndPrunedEqualsBruteForce) {
   st::Rng rng(st::test_seed(4202));
   const long instances = st::scaled(10000);
