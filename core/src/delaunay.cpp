@@ -126,6 +126,18 @@ void Delaunay::try_initialize() {
 
 VertexId Delaunay::insert_vertex(VertexId v, TetId start) {
   const double* p = point(v);
+  const CavityCache& cc = cavity_cache_;
+  if (cc.valid && cc.pid == v && cc.version == topology_version() && cc.point[0] == p[0] && cc.point[1] == p[1] &&
+      cc.point[2] == p[2]) {
+    // conflict_region found this point's cavity (it is no duplicate: that query stops
+    // at a vertex), and nothing changed since.
+    cavity_cache_.valid = false;
+    stellate(v);
+    clear_marks();
+    ++num_vertices_;
+    ++stats_.insertions;
+    return v;
+  }
   std::uint64_t steps = 0;
   const TetId t = walk(p, start, steps);
   stats_.walk_steps += steps;
@@ -202,6 +214,7 @@ bool Delaunay::in_conflict(TetId t, const double* p, VertexId pid) const {
 }
 
 void Delaunay::find_cavity(TetId seed, const double* p, VertexId pid) const {
+  cavity_cache_.valid = false;  // cavity_ and boundary_ are overwritten
   if (mark_.size() < tet_capacity()) mark_.resize(tet_capacity(), kUnmarked);
   cavity_.clear();
   outside_.clear();
@@ -249,6 +262,7 @@ constexpr int kApexEdge[4][4][2] = {
 
 // Cones every boundary facet of the cavity to the apex, reusing the cavity's slots.
 void Delaunay::stellate(VertexId apex) {
+  touch_topology();
   std::size_t removed_ghosts = 0;
   for (TetId t : cavity_) removed_ghosts += is_ghost(t);
   new_tets_.clear();
@@ -352,6 +366,7 @@ void Delaunay::conflict_region(const double* p, std::vector<TetId>& out, VertexI
   find_cavity(loc.tet, p, static_cast<VertexId>(vertex_capacity()));
   out = cavity_;
   clear_marks();
+  cavity_cache_ = {true, {p[0], p[1], p[2]}, static_cast<VertexId>(vertex_capacity()), topology_version()};
 }
 
 void Delaunay::incident_tets(VertexId v, std::vector<TetId>& out) const {

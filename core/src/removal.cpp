@@ -103,6 +103,7 @@ void Delaunay::remove_with_planar_link(VertexId v, const std::vector<TetId>& bal
 }
 
 void Delaunay::remove(VertexId v) {
+  touch_topology();
   if (dimension_ < 3 || !in_mesh(v))
     throw RemovalError("cannot remove vertex " + std::to_string(v) + ": it is not in the triangulation");
 

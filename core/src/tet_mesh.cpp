@@ -18,6 +18,7 @@ VertexId TetMesh::add_vertex(const double* p) {
 }
 
 TetId TetMesh::new_tet() {
+  ++topology_version_;
   if (!free_.empty()) {
     const TetId t = free_.back();
     free_.pop_back();
@@ -36,6 +37,7 @@ TetId TetMesh::new_tet() {
 }
 
 void TetMesh::free_tet(TetId t) {
+  ++topology_version_;
   tets_[t].v[0] = kNone;
   free_.push_back(t);
 }

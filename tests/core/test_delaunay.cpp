@@ -337,6 +337,59 @@ TEST(Delaunay, InsertRemoveStreamsStayValid) {
   }
 }
 
+// Inserting the point of the last conflict_region reuses its cavity, unless the mesh or
+// the cavity scratch changed in between. Mixed with other queries, removals and
+// duplicates, on random points and a degenerate grid, against the same operations
+// without conflict queries: the same tets, valid, and fewer walk steps (the reuse ran).
+TEST(Delaunay, InsertAfterConflictRegionReusesTheCavity) {
+  st::Rng rng(st::test_seed(3011));
+  for (int family = 0; family < 2; ++family) {
+    sc::Delaunay dt, reference;
+    std::vector<sc::VertexId> alive;
+    auto next_point = [&](double p[3]) {
+      for (int k = 0; k < 3; ++k) p[k] = family == 0 ? rng.uniform() : double(rng.integer(0, 7));
+    };
+    std::vector<sc::TetId> region;
+    const long ops = st::scaled(3000);
+    for (long op = 0; op < ops; ++op) {
+      double p[3];
+      next_point(p);
+      const long kind = dt.dimension() == 3 ? rng.integer(0, 4) : 4;
+      if (kind == 0) dt.conflict_region(p, region);  // then insert p: reused
+      if (kind == 1) {                              // another point's query in between
+        dt.conflict_region(p, region);
+        double q[3];
+        next_point(q);
+        dt.conflict_region(q, region);
+      }
+      if (kind == 2 && alive.size() > 20) {  // a removal in between
+        dt.conflict_region(p, region);
+        const std::size_t k = static_cast<std::size_t>(rng.integer(0, static_cast<long>(alive.size()) - 1));
+        dt.remove(alive[k]);
+        reference.remove(alive[k]);
+        alive[k] = alive.back();
+        alive.pop_back();
+      }
+      if (kind == 3) {  // the query, then a different point inserted first
+        dt.conflict_region(p, region);
+        double q[3];
+        next_point(q);
+        const sc::InsertResult a = dt.insert(q), b = reference.insert(q);
+        ASSERT_EQ(a.vertex, b.vertex);
+        if (a.inserted) alive.push_back(a.vertex);
+      }
+      const sc::InsertResult a = dt.insert(p), b = reference.insert(p);
+      ASSERT_EQ(a.vertex, b.vertex) << "family " << family << ", operation " << op;
+      ASSERT_EQ(a.inserted, b.inserted);
+      if (a.inserted) alive.push_back(a.vertex);
+      if (op % 100 == 0 && dt.dimension() == 3) expect_valid(dt);
+    }
+    expect_valid(dt);
+    EXPECT_EQ(tet_set(dt), tet_set(reference)) << "family " << family;
+    EXPECT_LT(dt.stats().walk_steps, reference.stats().walk_steps) << "family " << family;
+  }
+}
+
 TEST(Delaunay, RemovalErrors) {
   sc::Delaunay dt;
   dt.insert_range(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1});

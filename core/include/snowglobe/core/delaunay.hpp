@@ -97,7 +97,9 @@ class Delaunay : public TetMesh {
   Location locate(const double* p, VertexId hint = kNone) const;
   // The tets (ghost tets included) whose perturbed circumsphere contains p, as an
   // insertion of p would remove them; p must not coincide with a vertex.
-  // Perturbation rank of p: larger than every vertex id (as if inserted next).
+  // Perturbation rank of p: larger than every vertex id (as if inserted next). An
+  // insert of p right after (no change to the mesh and no other cavity search between)
+  // reuses this search instead of walking and searching again.
   void conflict_region(const double* p, std::vector<TetId>& out, VertexId hint = kNone) const;
   // A vertex nearest to p (distance comparisons in double: among near-ties, any).
   VertexId nearest_vertex(const double* p, VertexId hint = kNone) const;
@@ -198,6 +200,18 @@ class Delaunay : public TetMesh {
   mutable std::vector<std::uint8_t> mark_;
   mutable std::vector<TetId> cavity_, outside_, stack_;
   mutable std::vector<BoundaryFacet> boundary_;
+  // The cavity conflict_region last found (in cavity_ and boundary_), for inserting that
+  // point next: refinement asks for a point's conflict region (encroachment) and then
+  // inserts it, and the second search was a fiftieth of a refinement. Valid while the
+  // topology version is unchanged, no other cavity search ran, and the point gets the
+  // vertex id the search's perturbation assumed.
+  struct CavityCache {
+    bool valid = false;
+    std::array<double, 3> point{};
+    VertexId pid = kNone;
+    std::uint64_t version = 0;
+  };
+  mutable CavityCache cavity_cache_;
   std::vector<TetId> new_tets_;
   // A slot is in use when its stamp is the current pairing's: no clearing between
   // insertions.

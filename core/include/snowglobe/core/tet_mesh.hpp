@@ -76,6 +76,11 @@ class TetMesh {
     tets_[tet_of(a)].n[facet_of(a)] = b;
     tets_[tet_of(b)].n[facet_of(b)] = a;
   }
+  // Changes whenever the tets do (bumped by new_tet and free_tet, and by each operation
+  // that changes the tets: an increment per link slowed insertion), so that a query's
+  // result can be kept until then.
+  std::uint64_t topology_version() const noexcept { return topology_version_; }
+  void touch_topology() noexcept { ++topology_version_; }
   void reserve(std::size_t vertices, std::size_t tets);
 
   std::vector<double> coords_;
@@ -90,6 +95,7 @@ class TetMesh {
   std::vector<TetRecord> tets_;
   std::vector<TetId> free_;
   std::uint32_t num_slots_ = 0;
+  std::uint64_t topology_version_ = 0;
 };
 
 }  // namespace snowglobe::core
