@@ -13,20 +13,25 @@ using solver::Rational;
 using solver::to_rational;
 using RV = std::array<Rational, 3>;
 
-RV rsub(const double* p, const double* q) {
-  return {to_rational(p[0]) - to_rational(q[0]), to_rational(p[1]) - to_rational(q[1]),
-          to_rational(p[2]) - to_rational(q[2])};
+// Vector algebra in any arithmetic T: double (rounded, for the filters), double
+// intervals (enclosed) and rationals (exact), the points lifted from doubles by lift.
+template <class T>
+T dot(const std::array<T, 3>& u, const std::array<T, 3>& v) {
+  return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
 }
-Rational rdot(const RV& u, const RV& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
-RV rcross(const RV& u, const RV& v) {
+template <class T>
+std::array<T, 3> cross(const std::array<T, 3>& u, const std::array<T, 3>& v) {
   return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
 }
-
-P3 sub(const double* p, const double* q) { return {p[0] - q[0], p[1] - q[1], p[2] - q[2]}; }
-double dot(const P3& u, const P3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
-P3 cross(const P3& u, const P3& v) {
-  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+template <class T, class Lift>
+std::array<T, 3> sub(const double* p, const double* q, Lift lift) {
+  return {lift(p[0]) - lift(q[0]), lift(p[1]) - lift(q[1]), lift(p[2]) - lift(q[2])};
 }
+const auto lift_double = [](double x) { return x; };
+const auto lift_interval = [](double x) { return solver::DoubleInterval(x); };
+const auto lift_rational = [](double x) { return to_rational(x); };
+P3 sub(const double* p, const double* q) { return sub<double>(p, q, lift_double); }
+RV rsub(const double* p, const double* q) { return sub<Rational>(p, q, lift_rational); }
 double norm(const P3& u) { return std::sqrt(dot(u, u)); }
 
 // The filters below use a deliberately loose relative bound (1e-9, about 10^7 times the
@@ -41,32 +46,18 @@ constexpr double kLoose = 1e-9;
 // v = c - a, w = u x v, q = p - a, the circumcentre is a + (|u|² (v x w) + |v|² (w x u))
 // / (2 |w|²), and p is inside iff |q|² |w|² - q.(|u|² (v x w) + |v|² (w x u)) < 0.
 template <class T, class Lift>
-std::array<T, 3> tsub(const double* p, const double* q, Lift lift) {
-  return {lift(p[0]) - lift(q[0]), lift(p[1]) - lift(q[1]), lift(p[2]) - lift(q[2])};
-}
-template <class T>
-T tdot(const std::array<T, 3>& u, const std::array<T, 3>& v) {
-  return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-}
-template <class T>
-std::array<T, 3> tcross(const std::array<T, 3>& u, const std::array<T, 3>& v) {
-  return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-}
-template <class T, class Lift>
 T edge_form(const double* a, const double* b, const double* p, Lift lift) {
-  return tdot<T>(tsub<T>(p, a, lift), tsub<T>(p, b, lift));
+  return dot<T>(sub<T>(p, a, lift), sub<T>(p, b, lift));
 }
 template <class T, class Lift>
 T triangle_form(const double* a, const double* b, const double* c, const double* p, Lift lift) {
-  const std::array<T, 3> u = tsub<T>(b, a, lift), v = tsub<T>(c, a, lift), q = tsub<T>(p, a, lift);
-  const std::array<T, 3> w = tcross(u, v), vw = tcross(v, w), wu = tcross(w, u);
-  const T uu = tdot(u, u), vv = tdot(v, v);
+  const std::array<T, 3> u = sub<T>(b, a, lift), v = sub<T>(c, a, lift), q = sub<T>(p, a, lift);
+  const std::array<T, 3> w = cross(u, v), vw = cross(v, w), wu = cross(w, u);
+  const T uu = dot(u, u), vv = dot(v, v);
   std::array<T, 3> s;
   for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
-  return tdot(q, q) * tdot(w, w) - tdot(q, s);
+  return dot(q, q) * dot(w, w) - dot(q, s);
 }
-const auto lift_interval = [](double x) { return solver::DoubleInterval(x); };
-const auto lift_rational = [](double x) { return to_rational(x); };
 // Whether the form's enclosure lies strictly on one side of 0; `inside` then tells which.
 bool decided(const solver::DoubleInterval& f, bool& inside) {
   if (f.hi() >= 0 && f.lo() <= 0) return false;
@@ -153,9 +144,9 @@ bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
   for (int i = 1; i < 3; ++i)
     if (std::fabs(n[i]) > std::fabs(n[k])) k = i;
   const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-  const RV rn = rcross(rsub(b, a), rsub(c, a));
+  const RV rn = cross(rsub(b, a), rsub(c, a));
   const RV ra = {to_rational(a[0]), to_rational(a[1]), to_rational(a[2])};
-  const Rational d = rdot(rn, ra);
+  const Rational d = dot(rn, ra);
   for (int s = 0; s <= 2 * kSnapUlps; ++s)  // by growing L1 distance of the offsets
     for (int i = 0; i < 2 * kSnapUlps + 1; ++i)
       for (int j = 0; j < 2 * kSnapUlps + 1; ++j) {
