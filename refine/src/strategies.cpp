@@ -482,7 +482,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   }
   // The sigma-independent part of every problem, in the order problem() appends to it:
   // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
-  base_.reserve(site.size(), 2 + 4 * regions_.size() + 16, 3 + 10 * regions_.size() + 16);
+  base_.reserve(site.size(), 2 + 16, 3 + 16);  // 16: a guess at the boundary's constraints
   if (objective == PlacementObjective::Distance)
     for (VertexId v : site) {
       const double* p = mesh.point(v);
@@ -550,8 +550,10 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
     kept.resize(max_facets);
   }
   solver::Problem& pb = out.problem;
+  // (Room first: assigning into it then keeps the capacity.)
+  pb.reserve(base_.sites().size() + sites_.size(), base_.primitives().size() + 4 * kept.size(),
+             base_.nodes().size() + 10 * kept.size() + 1);
   pb = base_;
-  pb.reserve(pb.sites().size(), pb.primitives().size() + 4 * kept.size(), pb.nodes().size() + 10 * kept.size() + 1);
   std::vector<int> region = region_;
   region.reserve(region.size() + kept.size());
   for (const auto& [unused, fr] : kept) {
