@@ -179,31 +179,56 @@ void write_file_atomically(const std::string& path, const std::string& text) {
 
 void write_tetgen(const Delaunay& dt, const std::string& prefix) { write_tetgen(dt, prefix, {}); }
 
+namespace {
+// Numbers appended as ostream would write them (integers; doubles with precision 17,
+// %.17g) but through to_chars: formatting through a stream was most of writing a mesh.
+void append_integer(std::string& out, std::uint64_t x) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, x).ptr);
+}
+void append_double(std::string& out, double x) {
+  char buf[32];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17).ptr);
+}
+}  // namespace
+
 void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip) {
   std::vector<std::uint32_t> number(dt.vertex_capacity(), 0);
-  std::ostringstream node, ele;
-  node.precision(17);
+  std::string node, ele;
   std::uint32_t n = 0;
   for (VertexId v = 0; v < dt.vertex_capacity(); ++v)
     if (dt.in_mesh(v)) number[v] = ++n;
-  node << n << "  3  0  0\n";
+  node.reserve(80 * (std::size_t{n} + 1));
+  append_integer(node, n);
+  node += "  3  0  0\n";
   for (VertexId v = 0; v < dt.vertex_capacity(); ++v) {
     if (!dt.in_mesh(v)) continue;
     const double* p = dt.point(v);
-    node << number[v] << "  " << p[0] << "  " << p[1] << "  " << p[2] << "\n";
+    append_integer(node, number[v]);
+    for (int k = 0; k < 3; ++k) {
+      node += "  ";
+      append_double(node, p[k]);
+    }
+    node += '\n';
   }
   std::vector<TetId> sorted(skip.begin(), skip.end());
   std::sort(sorted.begin(), sorted.end());
-  ele << dt.num_finite_tets() - sorted.size() << "  4  0\n";
-  std::size_t k = 0;
+  ele.reserve(40 * (dt.num_finite_tets() + 1));
+  append_integer(ele, dt.num_finite_tets() - sorted.size());
+  ele += "  4  0\n";
+  std::uint64_t k = 0;
   dt.for_each_finite_tet([&](TetId t) {
     if (std::binary_search(sorted.begin(), sorted.end(), t)) return;
     const VertexId* v = dt.vertices(t);
-    ele << ++k << "  " << number[v[0]] << "  " << number[v[1]] << "  " << number[v[2]] << "  "
-        << number[v[3]] << "\n";
+    append_integer(ele, ++k);
+    for (int i = 0; i < 4; ++i) {
+      ele += "  ";
+      append_integer(ele, number[v[i]]);
+    }
+    ele += '\n';
   });
-  write_file_atomically(prefix + ".node", node.str());
-  write_file_atomically(prefix + ".ele", ele.str());
+  write_file_atomically(prefix + ".node", node);
+  write_file_atomically(prefix + ".ele", ele);
 }
 
 }  // namespace snowglobe::core

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 
@@ -76,4 +78,34 @@ TEST(PointIo, WritesTetgenFilesOneBased) {
   EXPECT_EQ(ele.substr(0, 9), "1  4  0\n1");
   EXPECT_FALSE(fs::exists(prefix + ".node.tmp"));
   EXPECT_THROW(sc::write_tetgen(dt, "/nonexistent/dir/out"), sc::IoError);
+}
+
+// The .node coordinates are written as a stream with precision 17 would write them (the
+// oracle here), and read back bit for bit: magnitudes from 1e-9 to 1e20, negative zero,
+// and thirds that need all 17 digits.
+TEST(PointIo, TetgenCoordinatesRoundTripInStreamFormat) {
+  const std::vector<double> xyz = {0.1,   -2.5e-7, 1e20, 1.0 / 3, 7,      -3.25, 123456.789, -1e-9,
+                                   2,     -0.0,    0.5,  1e-5,    2.0 / 3, 4e3,  -5,         1e15,
+                                   0.25,  3e-3};
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  ASSERT_EQ(dt.dimension(), 3);
+  const std::string prefix = (fs::temp_directory_path() / ("snowglobe_fmt_" + std::to_string(::getpid()))).string();
+  sc::write_tetgen(dt, prefix);
+  std::ostringstream expect;
+  expect.precision(17);
+  expect << dt.num_vertices() << "  3  0  0\n";
+  std::uint32_t n = 0;
+  for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+    if (!dt.in_mesh(v)) continue;
+    const double* p = dt.point(v);
+    expect << ++n << "  " << p[0] << "  " << p[1] << "  " << p[2] << "\n";
+  }
+  EXPECT_EQ(slurp(prefix + ".node"), expect.str());
+  const auto back = sc::read_points(prefix + ".node");
+  ASSERT_EQ(back.xyz.size(), xyz.size());
+  for (std::size_t i = 0; i < xyz.size(); ++i) {
+    EXPECT_EQ(back.xyz[i], xyz[i]) << "coordinate " << i;
+    EXPECT_EQ(std::signbit(back.xyz[i]), std::signbit(xyz[i])) << "coordinate " << i;
+  }
 }
