@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 #include <string_view>
 
 #include <snowglobe/predicates/range.hpp>

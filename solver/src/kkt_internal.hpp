@@ -1088,8 +1088,8 @@ class Enumerator {
     if (!din_.planes) {
       // Most sites are decided by the range of |x - p|² from the endpoints in plain
       // doubles (three rounded squares of rounded differences, summed: relative error
-      // below 6u, covered by the margin), the interval arithmetic only for the rest: it
-      // cost five times as much, on every site, for each candidate outside a leaf box.
+      // below 6u, covered by the margin), the interval arithmetic only for the rest
+      // (each candidate outside a leaf box is checked against every site).
       constexpr double kRel = 4e-15, kAbs = 1e-300;
       for (std::size_t i = 0; i < din_.P.size(); ++i) {
         if (in_K(i)) continue;
