@@ -1163,13 +1163,79 @@ class Enumerator {
   // exact optimum), then the 26 neighbouring double points; the rounded point itself
   // when none is feasible.
   Vec3 feasible_rounding(const Vec3& x, const std::vector<int>& M) const {
-    if (feasible_point(x)) return x;
+    // Every point tried lies within 4096 ulps (of x's largest coordinate) of x, plus
+    // two: the primitives the intervals decide on that box are decided once, and the
+    // formula's verdict is memoised by the pattern of the other signs (the active
+    // surfaces' as a rule), so it is walked once per pattern met, not once per point
+    // and once per side of every active surface.
+    const std::size_t np = din_.C.size();
+    double reach = 0;
+    for (std::size_t k = 0; k < 3; ++k) reach = std::max(reach, next_up(std::fabs(x[k])) - std::fabs(x[k]));
+    reach *= 4096;
+    V3<DI> hull;
+    for (std::size_t k = 0; k < 3; ++k) hull[k] = DI(next_down(next_down(x[k] - reach)), next_up(next_up(x[k] + reach)));
+    const V3<DI> local = to_local(hull);
+    std::vector<signed char>& sg = known_;
+    sg.assign(np, 0);
+    constexpr int kFree = 7;
+    int free[kFree], n_free = 0;
+    bool fits = true;
+    for (std::size_t j = 0; j < np && fits; ++j) {
+      const bool active = std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end();
+      if (!active) {
+        const Sgn s = interval_sign(j, local);
+        if (s == Sgn::Pos || s == Sgn::Neg) {
+          sg[j] = static_cast<signed char>(as_int(s));
+          continue;
+        }
+      }
+      if (n_free == kFree) fits = false;
+      else free[n_free++] = static_cast<int>(j);
+    }
+    std::array<signed char, 2187> verdicts;  // 3^kFree
+    verdicts.fill(-1);
+    auto verdict = [&] {
+      std::size_t index = 0;
+      for (int q = 0; q < n_free; ++q) index = 3 * index + static_cast<std::size_t>(sg[static_cast<std::size_t>(free[q])] + 1);
+      signed char& v = verdicts[index];
+      if (v < 0) v = pr_.holds([&](int j) { return static_cast<int>(sg[static_cast<std::size_t>(j)]); }) ? 1 : 0;
+      return v == 1;
+    };
+    auto feasible = [&](const Vec3& y) {
+      if (!fits) return feasible_point(y);
+      const V3<DI> yi = to_local({DI(y[0]), DI(y[1]), DI(y[2])});
+      for (int q = 0; q < n_free; ++q) {
+        const Sgn s = interval_sign(static_cast<std::size_t>(free[q]), yi);
+        sg[static_cast<std::size_t>(free[q])] =
+            static_cast<signed char>((s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(free[q], y));
+      }
+      return verdict();
+    };
+    if (feasible(x)) return x;
     auto step = [](double v, int dir, int k) {
       for (; k > 0; --k) v = dir > 0 ? next_up(v) : next_down(v);
       return v;
     };
+    // The signs at x (M's on their surfaces) with one active surface's side chosen.
+    V3<double> dir;
+    if (fits) {
+      for (int j : M) sg[static_cast<std::size_t>(j)] = 0;
+      dir = inward_direction(x, M, [&](int j, int side) {
+        sg[static_cast<std::size_t>(j)] = static_cast<signed char>(side);
+        const bool in = verdict();
+        sg[static_cast<std::size_t>(j)] = 0;
+        return in;
+      });
+    } else {
+      std::vector<int> at_x = point_signs(x, M);
+      dir = inward_direction(x, M, [&](int j, int side) {
+        at_x[static_cast<std::size_t>(j)] = side;
+        const bool in = pr_.contains(at_x);
+        at_x[static_cast<std::size_t>(j)] = 0;
+        return in;
+      });
+    }
     // Along the direction itself, its largest component moving by 1, 2, 4, ... ulps.
-    const V3<double> dir = inward_direction(x, M);
     std::size_t big = 0;
     for (std::size_t k = 1; k < 3; ++k)
       if (std::fabs(dir[k]) > std::fabs(dir[big])) big = k;
@@ -1179,30 +1245,28 @@ class Enumerator {
         const double t = ulps * ulp / std::fabs(dir[big]);
         Vec3 y;
         for (std::size_t k = 0; k < 3; ++k) y[k] = x[k] + t * dir[k];
-        if (feasible_point(y)) return y;
+        if (feasible(y)) return y;
       }
     }
     for (int i = -1; i <= 1; ++i)
       for (int j = -1; j <= 1; ++j)
         for (int k = -1; k <= 1; ++k) {
           const Vec3 y{step(x[0], i, std::abs(i)), step(x[1], j, std::abs(j)), step(x[2], k, std::abs(k))};
-          if ((i != 0 || j != 0 || k != 0) && feasible_point(y)) return y;
+          if ((i != 0 || j != 0 || k != 0) && feasible(y)) return y;
         }
     return x;
   }
   // Sum over the active surfaces of the unit normal towards the side the region takes
   // there (the side with which the formula holds, the other signs as at x); surfaces
-  // with the region on both sides contribute nothing.
-  V3<double> inward_direction(const Vec3& x, const std::vector<int>& M) const {
-    std::vector<int> sg = point_signs(x, M);
+  // with the region on both sides contribute nothing. holds_with(j, side): whether the
+  // formula holds with the signs at x, surface j's taken as side.
+  template <class HoldsWith>
+  V3<double> inward_direction(const Vec3& x, const std::vector<int>& M, HoldsWith&& holds_with) const {
     V3<double> d{0, 0, 0};
     for (int j : M) {
       const auto J = static_cast<std::size_t>(j);
-      sg[J] = -1;
-      const bool inside_ok = pr_.contains(sg);
-      sg[J] = 1;
-      const bool outside_ok = pr_.contains(sg);
-      sg[J] = 0;
+      const bool inside_ok = holds_with(j, -1);
+      const bool outside_ok = holds_with(j, 1);
       if (inside_ok == outside_ok) continue;
       const Primitive& q = pr_.primitives()[J];
       const double side = outside_ok ? 1.0 : -1.0;  // g increases outwards
@@ -1775,6 +1839,7 @@ class Enumerator {
   double excused_ub_ = -INFINITY;  // what the cubes about the torus tips the searches skipped may score
   std::vector<int> signs_;  // scratch
   mutable std::vector<signed char> memo_;  // holds_memo's: 2 = not yet computed
+  mutable std::vector<signed char> known_;  // feasible_rounding's signs around the point
 };
 
 // Calls f(chosen) for chosen extended by every subset of items[from..] of at most
