@@ -1,4 +1,5 @@
 // Spatial branch and bound in front of the certified enumeration (kkt_enumerator.hpp).
+#include "box_bound.hpp"
 #include "kkt_internal.hpp"
 
 #include <algorithm>
@@ -40,6 +41,8 @@ constexpr double kRel = 1e-15, kAbs = 1e-300;
 constexpr std::size_t kInteriorLeafSites = 5;
 // The largest box, relative to the bounding ball's radius, searched for torus KKT points.
 constexpr double kTorusSearchScale = 1.0 / 16;
+// Boxes with at most this many sites left get the second-order bound (box_bound.hpp).
+constexpr std::size_t kBoundSites = 12;
 inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
 inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
 
@@ -259,10 +262,16 @@ struct ShapeTables {
   };
   std::unordered_map<Shape, std::uint32_t, Hash> at;
   std::vector<std::int8_t> tables;
+  // Beside each membership entry, the literals it implies (implied_literals).
+  static constexpr std::uint16_t kNoLiterals = 0xFFFF;
+  std::vector<std::uint16_t> implied;
   // The offset of the shape's table of `size` entries, made (all `unset`) when new.
   std::uint32_t table_of(const Shape& shape, std::size_t size, std::int8_t unset) {
     const auto [it, fresh] = at.try_emplace(shape, static_cast<std::uint32_t>(tables.size()));
-    if (fresh) tables.resize(tables.size() + size, unset);
+    if (fresh) {
+      tables.resize(tables.size() + size, unset);
+      implied.resize(tables.size(), kNoLiterals);
+    }
     return it->second;
   }
 };
@@ -318,6 +327,11 @@ struct Workspace {
   Lists conjunct_primitives, primitive_conjuncts;
   std::vector<char> undecided, conjunct_mark;
   PackedSet tried_packed;
+  // The second-order box bound's inputs and scratch.
+  BoxBounder bounder;
+  std::vector<BoxLiteral> literals;
+  std::vector<double> bound_x, bound_y, bound_z;
+  std::vector<int> completion;  // one sign per primitive: a conjunct's patterns completed
 
   void clear() {
     for (auto* v : {&surface_pool, &conjunct_pool, &leaf_sites, &leaf_surfaces, &live_nodes, &at_centre, &K, &M})
@@ -549,6 +563,43 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     std::int8_t& v = tables[at + index];
     if (v == kUnset) v = static_cast<std::int8_t>(problem.classify_node(conjunct_nodes[static_cast<std::size_t>(c)], signs));
     return static_cast<Problem::Membership>(v);
+  };
+  // The literals conjunct c implies on a box with these signs: bit t (t < 8) when its
+  // t-th primitive is "inside" (sign -1) at every point where c holds, bit 8 + t when
+  // "outside" -- read off the completions of the undecided signs (up to four of them)
+  // that make c certainly satisfied, and memoised beside the membership table.
+  std::vector<int>& completion = ws.completion;
+  completion.resize(np);
+  auto implied_literals = [&](int c, const int* signs) -> std::uint16_t {
+    const std::uint32_t at = table_at[static_cast<std::size_t>(c)];
+    if (at == UINT32_MAX) return 0;
+    const std::span<const int> prims = conjunct_primitives[static_cast<std::size_t>(c)];
+    std::size_t index = 0;
+    for (int j : prims) index = 3 * index + static_cast<std::size_t>(signs[j] + 1);
+    std::uint16_t& v = shapes.implied[at + index];
+    if (v != ShapeTables::kNoLiterals) return v;
+    int open[4], n_open = 0;
+    for (std::size_t t = 0; t < prims.size(); ++t) {
+      completion[static_cast<std::size_t>(prims[t])] = signs[prims[t]];
+      if (signs[prims[t]] != 0) continue;
+      if (n_open == 4) return v = 0;
+      open[n_open++] = static_cast<int>(t);
+    }
+    unsigned inside_always = (1u << prims.size()) - 1, outside_always = inside_always;
+    bool any = false;
+    for (int mask = 0; mask < (1 << n_open); ++mask) {
+      for (int q = 0; q < n_open; ++q)
+        completion[static_cast<std::size_t>(prims[static_cast<std::size_t>(open[q])])] = (mask >> q) & 1 ? 1 : -1;
+      if (classify(c, completion.data()) != Problem::Membership::Inside) continue;
+      any = true;
+      for (int q = 0; q < n_open; ++q) {
+        if ((mask >> q) & 1) inside_always &= ~(1u << open[q]);
+        else outside_always &= ~(1u << open[q]);
+      }
+    }
+    unsigned open_bits = 0;
+    for (int q = 0; q < n_open; ++q) open_bits |= 1u << open[q];
+    return v = any ? static_cast<std::uint16_t>((inside_always & open_bits) | ((outside_always & open_bits) << 8)) : 0;
   };
   std::vector<char>& undecided = ws.undecided;  // scratch: the box's undecided conjuncts
   std::vector<char>& conjunct_mark = ws.conjunct_mark;
@@ -784,6 +835,57 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       kept_site[kept_sites] = box_sites[q];
       still_pos[kept_sites] = q;
       kept_sites += range_lo[q] <= keep_limit;
+    }
+    // The second-order bound, once few sites are left (it costs a small linear
+    // programme). Not with a torus: those solves run to a box budget, and the bound
+    // changes which boxes it covers, so their approximate answers; measured, it cost
+    // more there than it saved (2026-12-17).
+    if (!planes && !has_torus && kept_sites <= kBoundSites) {
+      std::vector<BoxLiteral>& literals = ws.literals;
+      literals.clear();
+      const int* signs = &sign_pool[box.signs];
+      for (std::uint32_t q = 0; q < box.n_conjuncts; ++q) {
+        const int c = conjunct_pool[box.conjuncts + q];
+        const std::uint16_t bits = implied_literals(c, signs);
+        if (bits == 0) continue;
+        const std::span<const int> prims = conjunct_primitives[static_cast<std::size_t>(c)];
+        for (std::size_t t = 0; t < prims.size(); ++t) {
+          const bool inside = (bits >> t) & 1, outside = (bits >> (8 + t)) & 1;
+          if (!inside && !outside) continue;
+          const Primitive& pr = problem.primitives()[static_cast<std::size_t>(prims[t])];
+          if (pr.kind == Primitive::Kind::Torus) continue;
+          using Kind = BoxLiteral::Kind;
+          const Kind kind = pr.kind == Primitive::Kind::Ball ? (inside ? Kind::InsideBall : Kind::OutsideBall)
+                                                             : (inside ? Kind::BelowPlane : Kind::AbovePlane);
+          literals.push_back({kind, {pr.v[0], pr.v[1], pr.v[2]}, pr.s});
+        }
+      }
+      if (kept_sites + literals.size() >= 2) {
+        ws.bound_x.resize(kept_sites);
+        ws.bound_y.resize(kept_sites);
+        ws.bound_z.resize(kept_sites);
+        for (std::size_t i = 0; i < kept_sites; ++i) {
+          const std::size_t at = box.sites + still_pos[i];
+          ws.bound_x[i] = site_x[at];
+          ws.bound_y[i] = site_y[at];
+          ws.bound_z[i] = site_z[at];
+        }
+        const BoxBound second = ws.bounder.bound(box.lo, box.hi, ws.bound_x.data(), ws.bound_y.data(), ws.bound_z.data(),
+                                                 kept_sites, literals);
+        if (second.empty || second.ub < std::max(e.incumbent(), point_bound)) continue;
+        if (second.ub < ub) {
+          // A tighter bound sheds more sites.
+          ub = second.ub;
+          const double limit = (ub + kAbs) * (1 + 2 * kRel);
+          std::size_t k = 0;
+          for (std::size_t i = 0; i < kept_sites; ++i) {
+            kept_site[k] = kept_site[i];
+            still_pos[k] = still_pos[i];
+            k += range_lo[still_pos[i]] <= limit;
+          }
+          kept_sites = k;
+        }
+      }
     }
     const std::span<const int> still_sites(kept_site, kept_sites);
     // The centre, if certainly feasible, bounds the optimum from below. Its score first:
