@@ -41,8 +41,12 @@ constexpr double kRel = 1e-15, kAbs = 1e-300;
 constexpr std::size_t kInteriorLeafSites = 5;
 // The largest box, relative to the bounding ball's radius, searched for torus KKT points.
 constexpr double kTorusSearchScale = 1.0 / 16;
-// Boxes with at most this many sites left get the second-order bound (box_bound.hpp).
+// Boxes with at most this many sites left, at least this deep (a shallower box spans
+// half the root on some axis, where the linearisation is loose), get the second-order
+// bound (box_bound.hpp). Measured (2026-12-17): 12 and 4 against 8-24 and 0-6 on the
+// bench and refinement problems; depth 4 saves 8% on 10-site instances against 0.
 constexpr std::size_t kBoundSites = 12;
+constexpr int kBoundDepth = 4;
 inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
 inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
 
@@ -840,7 +844,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // programme). Not with a torus: those solves run to a box budget, and the bound
     // changes which boxes it covers, so their approximate answers; measured, it cost
     // more there than it saved (2026-12-17).
-    if (!planes && !has_torus && kept_sites <= kBoundSites) {
+    if (!planes && !has_torus && kept_sites <= kBoundSites && box.depth >= kBoundDepth) {
       std::vector<BoxLiteral>& literals = ws.literals;
       literals.clear();
       const int* signs = &sign_pool[box.signs];
