@@ -531,6 +531,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
   std::vector<std::int8_t>& tables = shapes.tables;
   std::vector<std::uint32_t>& table_at = ws.table_at;
   table_at.assign(conjunct_nodes.size(), UINT32_MAX);
+  ShapeTables::Shape last_shape;
+  std::uint32_t last_at = 0;
+  bool have_last = false;
   for (std::size_t c = 0; c < conjunct_nodes.size(); ++c) {
     const std::span<const int> prims = conjunct_primitives[c];
     if (prims.size() > kTablePrimitives) continue;
@@ -555,9 +558,17 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
     }
     if (!fits) continue;  // an unusually large conjunct: walked, not tabled
+    // (Consecutive conjuncts -- the forbidden regions -- mostly share a shape: the
+    // previous one's table without hashing.)
+    if (have_last && shape == last_shape) {
+      table_at[c] = last_at;
+      continue;
+    }
     std::size_t size = 1;
     for (std::size_t i = 0; i < prims.size(); ++i) size *= 3;
-    table_at[c] = shapes.table_of(shape, size, kUnset);
+    table_at[c] = last_at = shapes.table_of(shape, size, kUnset);
+    last_shape = shape;
+    have_last = true;
   }
   auto classify = [&](int c, const int* signs) {
     const std::uint32_t at = table_at[static_cast<std::size_t>(c)];
