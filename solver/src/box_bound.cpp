@@ -18,18 +18,19 @@ BoxBound BoxBounder::bound(const double lo[3], const double hi[3], const double*
     b[k] = db + std::fabs(db) * (2 * u) + 1e-300;
     ymax[k] = std::max(-a[k], b[k]);
   }
-  const double Ymax = std::max({ymax[0], ymax[1], ymax[2]});
+  const double Ymax = std::max(std::max(ymax[0], ymax[1]), ymax[2]);
   // max |y|² over the box, rounded up (outside-ball literals are relaxed by it).
   const double Q = (ymax[0] * ymax[0] + ymax[1] * ymax[1] + ymax[2] * ymax[2]) * (1 + 8 * u);
 
   // Rows: sites t + 2 d.y <= |d|² (d = p - c: t <= the linearised |x - p|²), then the
   // literals linearised at c (relaxations: valid at every feasible point of the box),
   // then the box's six faces.
-  rows_.clear();
+  if (rows_.size() < n + literals.size()) rows_.resize(n + literals.size());
+  std::size_t used = 0;
   auto push = [&](double a0, double a1, double a2, double a3, double rhs) {
     // (The largest coefficient stands in for the norm: it only ranks violations.)
-    const double nn = std::max({std::fabs(a0), std::fabs(a1), std::fabs(a2), std::fabs(a3)});
-    rows_.push_back({{a0, a1, a2, a3}, rhs, nn > 0 ? 1.0 / nn : 0.0});
+    const double nn = std::max(std::max(std::fabs(a0), std::fabs(a1)), std::max(std::fabs(a2), std::fabs(a3)));
+    rows_[used++] = {{a0, a1, a2, a3}, rhs, nn > 0 ? 1.0 / nn : 0.0};
   };
   std::size_t i0 = 0;
   double best_start = std::numeric_limits<double>::infinity();
@@ -69,7 +70,7 @@ BoxBound BoxBounder::bound(const double lo[3], const double hi[3], const double*
   }
   // The box's faces are rows too, kept implicit: face 2k is y_k <= b_k, 2k + 1 is
   // -y_k <= -a_k; as basis members they are numbered box_rows + face.
-  const std::size_t box_rows = rows_.size();
+  const std::size_t box_rows = used;
   auto rhs = [&](std::size_t r) {
     if (r < box_rows) return rows_[r].b;
     const std::size_t f = r - box_rows;
