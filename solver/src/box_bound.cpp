@@ -23,8 +23,8 @@ BoxBound BoxBounder::bound(const double lo[3], const double hi[3], const double*
   const double Q = (ymax[0] * ymax[0] + ymax[1] * ymax[1] + ymax[2] * ymax[2]) * (1 + 8 * u);
 
   // Rows: sites t + 2 d.y <= |d|² (d = p - c: t <= the linearised |x - p|²), then the
-  // literals linearised at c (relaxations: valid at every feasible point of the box),
-  // then the box's six faces.
+  // literals linearised at c (relaxations: valid at every feasible point of the box);
+  // the box's six faces are implicit (below).
   if (rows_.size() < n + literals.size()) rows_.resize(n + literals.size());
   std::size_t used = 0;
   auto push = [&](double a0, double a1, double a2, double a3, double rhs) {

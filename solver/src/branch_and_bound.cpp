@@ -899,6 +899,8 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
             k += range_lo[still_pos[i]] <= limit;
           }
           kept_sites = k;
+          // No site within the bound anywhere in the box: it holds no feasible point.
+          if (kept_sites == 0) continue;
         }
       }
     }
