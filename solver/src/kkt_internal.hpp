@@ -1192,13 +1192,60 @@ class Enumerator {
       if (n_free == kFree) fits = false;
       else free[n_free++] = static_cast<int>(j);
     }
+    // Only the conjuncts (the root's children when it is an And) that test a free
+    // primitive depend on the pattern; the others hold or fail with the known signs.
+    std::vector<int>& relevant = relevant_;
+    std::vector<int>& signs = pattern_signs_;
+    std::vector<int>& zeros = pattern_zeros_;
+    relevant.clear();
+    bool rest_hold = true;
+    if (fits && pr_.root() >= 0) {
+      signs.assign(sg.begin(), sg.end());
+      const auto& nodes = pr_.nodes();
+      const Formula& root = nodes[static_cast<std::size_t>(pr_.root())];
+      const bool conjunction = root.op == Formula::Op::And;
+      const std::size_t count = conjunction ? root.children.size() : 1;
+      std::vector<int>& stack = pattern_stack_;
+      std::vector<int>& one = pattern_one_;
+      const std::vector<int> none;
+      for (std::size_t i = 0; i < count; ++i) {
+        const int c = conjunction ? root.children[i] : pr_.root();
+        bool tests_free = false;
+        stack.assign(1, c);
+        while (!stack.empty() && !tests_free) {
+          const Formula& f = nodes[static_cast<std::size_t>(stack.back())];
+          stack.pop_back();
+          if (f.op == Formula::Op::Inside || f.op == Formula::Op::Outside) tests_free = sg[static_cast<std::size_t>(f.primitive)] == 0;
+          else stack.insert(stack.end(), f.children.begin(), f.children.end());
+        }
+        if (tests_free) {
+          relevant.push_back(c);
+        } else if (rest_hold) {
+          one.assign(1, c);
+          rest_hold = pr_.all_hold(one, signs, none);
+        }
+      }
+    }
     std::array<signed char, 2187> verdicts;  // 3^kFree
     verdicts.fill(-1);
     auto verdict = [&] {
       std::size_t index = 0;
       for (int q = 0; q < n_free; ++q) index = 3 * index + static_cast<std::size_t>(sg[static_cast<std::size_t>(free[q])] + 1);
       signed char& v = verdicts[index];
-      if (v < 0) v = pr_.holds([&](int j) { return static_cast<int>(sg[static_cast<std::size_t>(j)]); }) ? 1 : 0;
+      if (v < 0) {
+        if (pr_.root() < 0) v = 1;
+        else if (!rest_hold) v = 0;
+        else {
+          // holds() over the relevant conjuncts: some side for each zero makes all hold.
+          zeros.clear();
+          for (int q = 0; q < n_free; ++q) {
+            const auto j = static_cast<std::size_t>(free[q]);
+            signs[j] = sg[j];
+            if (sg[j] == 0) zeros.push_back(free[q]);
+          }
+          v = pr_.all_hold(relevant, signs, zeros) ? 1 : 0;
+        }
+      }
       return v == 1;
     };
     auto feasible = [&](const Vec3& y) {
@@ -1840,6 +1887,7 @@ class Enumerator {
   std::vector<int> signs_;  // scratch
   mutable std::vector<signed char> memo_;  // holds_memo's: 2 = not yet computed
   mutable std::vector<signed char> known_;  // feasible_rounding's signs around the point
+  mutable std::vector<int> relevant_, pattern_signs_, pattern_zeros_, pattern_stack_, pattern_one_;  // ... and its verdicts' scratch
 };
 
 // Calls f(chosen) for chosen extended by every subset of items[from..] of at most
