@@ -287,8 +287,11 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   // inside the torus for the next round to get a snow globe): large leaves (1% of the
   // picking radius) and a small box budget. Measured on the three bench_refine inputs
   // (2026-12-15): 40 boxes instead of 600 is 17-24% faster with 0.6-2.8% fewer
-  // vertices, every bound still met.
-  static constexpr std::uint64_t kTorusBoxBudget = 40;
+  // vertices, every bound still met; (2026-12-17) 10 instead of 40 another 8-16% faster
+  // (README example: 11% fewer instructions), vertices -0.9%, +1.7%, -0.6%. At 5 the
+  // search more often finds no certainly feasible point (the circumcentre then goes to
+  // the engine) and is no faster.
+  static constexpr std::uint64_t kTorusBoxBudget = 10;
   static constexpr double kTorusLeaf = 1e-2;
   static constexpr int kRelaxations = 3;
 
