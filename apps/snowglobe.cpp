@@ -38,7 +38,7 @@ constexpr const char* kUsage =
     "      when the region is empty or unbounded. --exact skips the double-interval\n"
     "      filter; --tight rebuilds the optimum exactly (point rounded to nearest, value\n"
     "      enclosure a few ulps wide) instead of answering from the intervals.\n"
-    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--gamma G | --delta D]\n"
+    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D]\n"
     "       [--max-volume V] [--max-steiner N] [--no-torus] [--no-boundary-constraints] [--seed N]\n"
     "       [--log FILE] [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
@@ -46,7 +46,8 @@ constexpr const char* kUsage =
     "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
     "      snow-globe strategies (default 0.02; a regular tet has 0.118); A: for the same\n"
     "      strategies, tets with a dihedral angle below A degrees are slivers too (default\n"
-    "      0: off; TetGen's -q R/A). Picking region: radius R - G l (default G = 1) or D R.\n"
+    "      0: off; TetGen's -q R/A). Picking region: radius min(R - G l, D R) (defaults\n"
+    "      G = 1, D = 0.2; G = 0 leaves D R, D = 1 leaves R - G l).\n"
     "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
@@ -205,7 +206,7 @@ int run_mesh(const std::vector<std::string>& args) {
     else if (a == "--min-dihedral") params.min_dihedral_deg = parse_number(a, value());
     else if (a == "--no-boundary-constraints") params.boundary_constraints = false;
     else if (a == "--gamma") params.gamma = parse_number(a, value());
-    else if (a == "--delta") params.use_delta = true, params.delta = parse_number(a, value());
+    else if (a == "--delta") params.delta = parse_number(a, value());
     else if (a == "--max-volume") params.max_volume = parse_number(a, value());
     else if (a == "--max-steiner") {
       const double n = parse_number(a, value());

@@ -1,7 +1,7 @@
 // Refinement benchmark (issue 5): every strategy on the same inputs, with TetGen's -q at
 // the same radius-edge bound on the identical points in the same run, and one table.
 //
-//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--only NAME] [--no-tetgen]
+//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only NAME] [--no-tetgen]
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound; a box with a dense cluster (graded). SNOWGLOBE_BENCH_SMOKE=1 shrinks
@@ -156,7 +156,8 @@ bool run_tetgen(const Input& in, double rho, double angle, bool optimise, Row& r
 
 int main(int argc, char** argv) {
   const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
-  double rho = 1.4, sigma = 0.02, angle = 10;
+  const sr::RefineParams defaults;
+  double rho = 1.4, sigma = 0.02, angle = 10, gamma = defaults.gamma, delta = defaults.delta;
   std::string only;
   bool tetgen = true;
   for (int i = 1; i < argc; ++i) {
@@ -165,15 +166,17 @@ int main(int argc, char** argv) {
     else if (a == "--sigma" && i + 1 < argc) sigma = std::atof(argv[++i]);
     else if (a == "--min-dihedral" && i + 1 < argc) angle = std::atof(argv[++i]);
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
+    else if (a == "--gamma" && i + 1 < argc) gamma = std::atof(argv[++i]);
+    else if (a == "--delta" && i + 1 < argc) delta = std::atof(argv[++i]);
     else if (a == "--no-tetgen") tetgen = false;
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
-      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--only STRATEGY] [--no-tetgen]\n");
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--no-tetgen]\n");
       return 2;
     }
   }
-  std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows)%s\n\n", rho, sigma, angle,
-              smoke ? " (smoke inputs)" : "");
+  std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows), picking region min(R - %g l, %g R)%s\n\n", rho,
+              sigma, angle, gamma, delta, smoke ? " (smoke inputs)" : "");
   std::printf("| input | method | seconds | vertices | tets | min dihedral | max dihedral | max rho | min sigma | notes |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   struct Variant {
@@ -200,6 +203,8 @@ int main(int argc, char** argv) {
       p.sigma_bar = sigma;
       p.min_dihedral_deg = v.min_dihedral;
       p.max_volume = in.max_volume;
+      p.gamma = gamma;
+      p.delta = delta;
       const sr::RefineResult r = sr::refine(dt, p);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       char method[64];

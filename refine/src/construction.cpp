@@ -79,13 +79,13 @@ std::optional<Ball> snow_globe(const Point3 p[4], int opposite, double rho_bar) 
   return ball;
 }
 
-std::optional<Ball> picking_region(const Point3 p[4], double gamma, bool use_delta, double delta) {
+std::optional<Ball> picking_region(const Point3 p[4], double gamma, double delta) {
   Ball ball;
   if (!circumcenter(p[0].data(), p[1].data(), p[2].data(), p[3].data(), ball.centre.data())) return std::nullopt;
   const double R = std::sqrt(dist2(ball.centre.data(), p[0].data()));
   double l2 = dist2(p[0].data(), p[1].data());
   for (int e = 1; e < 6; ++e) l2 = std::min(l2, dist2(p[kTetEdges[e][0]].data(), p[kTetEdges[e][1]].data()));
-  ball.radius = use_delta ? delta * R : R - gamma * std::sqrt(l2);
+  ball.radius = std::min(R - gamma * std::sqrt(l2), delta * R);
   if (!(ball.radius > 0) || !std::isfinite(ball.radius)) return std::nullopt;
   return ball;
 }

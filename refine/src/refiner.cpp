@@ -74,8 +74,8 @@ void validate(const RefineParams& p) {
   auto bad = [](const std::string& what) { throw std::invalid_argument("refine: " + what); };
   if (!(p.rho_bar > kRegularRho)) bad("rho_bar must exceed sqrt(6)/4 = 0.612 (no tet has a smaller radius-edge ratio)");
   if (!(p.sigma_bar >= 0)) bad("sigma_bar must be >= 0");
-  if (!(p.gamma > 0 && p.gamma <= 1)) bad("gamma must be in (0, 1]");
-  if (p.use_delta && !(p.delta > 0 && p.delta < 1)) bad("delta must be in (0, 1)");
+  if (!(p.gamma >= 0 && p.gamma <= 1)) bad("gamma must be in [0, 1]");
+  if (!(p.delta > 0 && p.delta <= 1)) bad("delta must be in (0, 1]");
   if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
   if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))
     bad("min_dihedral_deg must be in [0, 70.5) (no tet has a larger minimum dihedral angle)");

@@ -247,7 +247,7 @@ class LiTengStrategy final : public SteinerStrategy {
   const char* name() const noexcept override { return "liteng"; }
   bool removes_slivers() const noexcept override { return true; }
   Placement place(const StrategyContext& ctx, const PoorTet& t) override {
-    const auto pick = picking_region(t.p.data(), ctx.params.gamma, ctx.params.use_delta, ctx.params.delta);
+    const auto pick = picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
     if (!pick) return circumcentre_of(t);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     Placement best{t.circumcentre, Branch::PickingBestRandom};
@@ -315,7 +315,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         if (globe) ++st.snow_globes_built;
         else ++st.snow_globes_absent;
         if (pp && pp->torus) ++st.torus_fallbacks;
-        if (!pp && !picking_region(t.p.data(), ctx.params.gamma, ctx.params.use_delta, ctx.params.delta)) ++st.picking_empty;
+        if (!pp && !picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta)) ++st.picking_empty;
         if (pp) st.forbidden_dropped += pp->forbidden_dropped;
       }
       if (!pp) {
@@ -371,7 +371,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
                                    PlacementObjective objective, const BoundaryView* boundary)
     : params_(params), objective_(objective) {
-  pick_ = picking_region(t.p.data(), params.gamma, params.use_delta, params.delta);
+  pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
   const int opp = smallest_facet(t.p.data());
   globe_ = snow_globe(t.p.data(), opp, params.rho_bar);

@@ -311,8 +311,10 @@ TEST(Refiner, RejectsBadParameters) {
   };
   EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.rho_bar = 0.5; })), std::invalid_argument);
   EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.sigma_bar = -1; })), std::invalid_argument);
-  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 0; })), std::invalid_argument);
-  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.use_delta = true, p.delta = 1.5; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = -0.1; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 1.5; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.delta = 0; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.delta = 1.5; })), std::invalid_argument);
   EXPECT_THROW(sr::parse_strategy("bogus"), std::invalid_argument);
   sc::Delaunay empty;
   EXPECT_THROW(sr::refine(empty, sr::RefineParams{}), sc::DegenerateInputError);
@@ -648,17 +650,31 @@ TEST(Construction, SpindleTorusIsTheAngleLocus) {
 
 TEST(Construction, PickingRegionKeepsItsDistance) {
   st::Rng rng(st::test_seed(34));
-  for (int trial = 0; trial < 500; ++trial) {
+  int capped = 0, uncapped = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
     sr::Point3 p[4];
     for (auto& q : p)
       for (double& x : q) x = rng.uniform(-1, 1);
-    const auto ball = sr::picking_region(p, 1.0, false, 0.5);
-    if (!ball) continue;
+    // Whole-range and boundary values of both parameters.
+    const double gamma = trial % 4 == 0 ? 1.0 : (trial % 4 == 1 ? 0.0 : rng.uniform(0, 1));
+    const double delta = trial % 3 == 0 ? 1.0 : rng.uniform(0.01, 1);
+    const auto ball = sr::picking_region(p, gamma, delta);
     const sr::TetQuality q = sr::tet_quality(p[0].data(), p[1].data(), p[2].data(), p[3].data());
+    const double R = q.circumradius, l = q.shortest_edge;
+    const double want = std::min(R - gamma * l, delta * R);
+    if (!(want > 0)) {
+      EXPECT_FALSE(ball) << "trial " << trial;
+      continue;
+    }
+    ASSERT_TRUE(ball) << "trial " << trial;
+    EXPECT_NEAR(ball->radius, want, 1e-9 * R);
+    (delta * R < R - gamma * l ? capped : uncapped)++;
     for (const auto& v : p) {
       const double d = std::sqrt(std::pow(ball->centre[0] - v[0], 2) + std::pow(ball->centre[1] - v[1], 2) +
                                  std::pow(ball->centre[2] - v[2], 2));
-      EXPECT_GE(d - ball->radius, q.shortest_edge * (1 - 1e-9));
+      EXPECT_GE(d - ball->radius, std::max(gamma * l, (1 - delta) * R) - 1e-9 * R) << "trial " << trial;
     }
   }
+  EXPECT_GT(capped, 100);
+  EXPECT_GT(uncapped, 100);
 }

@@ -30,11 +30,12 @@ bool triangle_circumcircle(const double* a, const double* b, const double* c, Po
 // edge). Empty when rho(f) = r_f / l_f >= rho_bar: then no such ball exists.
 std::optional<Ball> snow_globe(const Point3 p[4], int opposite, double rho_bar);
 
-// The picking region: the ball at the circumcentre c of radius R - gamma * l (or
-// delta * R); every point of it is at least gamma * l (resp. (1 - delta) R) from the
-// tet's vertices and hence, the circumball being empty, from every vertex.
+// The picking region: the ball at the circumcentre c of radius min(R - gamma * l,
+// delta * R); every point of it is at least max(gamma * l, (1 - delta) R) from the
+// tet's vertices and hence, the circumball being empty, from every vertex (gamma = 0
+// gives Li and Teng's delta * R alone, delta = 1 the paper's R - gamma * l alone).
 // Empty when the radius is not positive or the tet is flat.
-std::optional<Ball> picking_region(const Point3 p[4], double gamma, bool use_delta, double delta);
+std::optional<Ball> picking_region(const Point3 p[4], double gamma, double delta);
 
 // The forbidden region of a triangle g (section 3, Fig. 1): the points x where the tet
 // (g, x) would be a sliver — circumradius below rho_bar * l_g, i.e. x in the symmetric

@@ -58,11 +58,15 @@ struct RefineParams {
   // (a tet with sigma = 0.06, half the regular tet's, can have a 3-degree dihedral).
   // 0: off. The forbidden regions stay those of sigma_bar.
   double min_dihedral_deg = 0;
-  // Picking region: the ball at the circumcentre of radius R - gamma*l, or delta*R
-  // when use_delta; every point of it is at least gamma*l from every vertex.
+  // Picking region: the ball at the circumcentre of radius min(R - gamma*l, delta*R);
+  // every point of it is at least gamma*l from every vertex. gamma in [0, 1] (0: Li and
+  // Teng's delta*R alone), delta in (0, 1] (1: the paper's R - gamma*l alone). The cap
+  // delta = 0.2 was chosen by measurement (2026-12-17, README example and the three
+  // bench_refine inputs, snow globe): against delta = 1 it has 0.3-3% fewer vertices at
+  // rho_bar 1.4, 7% fewer at 1.2, the same at 2.0, and the placement problems shrink
+  // (4 forbidden regions on average instead of 16), so refinement runs 1.3-1.7x faster.
   double gamma = 1.0;
-  bool use_delta = false;
-  double delta = 0.5;
+  double delta = 0.2;
   double max_volume = 0;  // > 0: tets larger than this are poor
   // Optional size field: the largest acceptable circumradius at a point (evaluated at
   // the tet's circumcentre); tets with a larger circumradius are poor.
@@ -161,7 +165,7 @@ using EventLog = std::vector<InsertionEvent>;
 // theirs. Deterministic for fixed parameters (ties in the queue are broken by vertex
 // ids, Li–Teng draws from params.seed). Throws std::invalid_argument for bad parameters
 // (rho_bar <= sqrt(6)/4, which no tet meets; negative sigma_bar or max_volume; gamma
-// outside (0, 1]; delta outside (0, 1)) and DegenerateInputError when the mesh is not 3D.
+// outside [0, 1]; delta outside (0, 1]) and DegenerateInputError when the mesh is not 3D.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
