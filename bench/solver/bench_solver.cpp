@@ -126,7 +126,7 @@ const std::vector<ss::Problem>& refinement_problems() {
 }
 
 // range(0): 0 the problems without a torus, 1 the spindle-torus ones (solved with the
-// refinement's own torus options: 40 boxes, leaves of 1% of the radius), 2 the same
+// refinement's own options, refine::placement_solver_options), 2 the same
 // with the default options (answers exact unless a torus active set stays undecided).
 void refinement_instances(benchmark::State& state) {
   const bool torus = state.range(0) >= 1;
@@ -137,11 +137,7 @@ void refinement_instances(benchmark::State& state) {
     state.SkipWithError("no such instances");
     return;
   }
-  ss::SolverOptions options;
-  if (state.range(0) == 1) {
-    options.torus_box_budget = 40;
-    options.torus_leaf = 1e-2;
-  }
+  const ss::SolverOptions options = state.range(0) == 1 ? snowglobe::refine::placement_solver_options() : ss::SolverOptions{};
   std::uint64_t combos = 0, escalated = 0, solves = 0, boxes = 0, approximate = 0;
   double sites = 0, primitives = 0;
   std::size_t i = 0;

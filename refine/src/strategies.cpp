@@ -283,16 +283,6 @@ class LiTengStrategy final : public SteinerStrategy {
 // halved up to three times, and last that region's own optimum. Angle has no forbidden
 // regions to relax.
 class SnowGlobeStrategy final : public SteinerStrategy {
-  // A torus placement needs a good point, not a tight enclosure (it only has to land
-  // inside the torus for the next round to get a snow globe): large leaves (1% of the
-  // picking radius) and a small box budget. Measured on the three bench_refine inputs
-  // (2026-12-15): 40 boxes instead of 600 is 17-24% faster with 0.6-2.8% fewer
-  // vertices, every bound still met; (2026-12-17) 10 instead of 40 another 8-16% faster
-  // (README example: 11% fewer instructions), vertices -0.9%, +1.7%, -0.6%. At 5 the
-  // search more often finds no certainly feasible point (the circumcentre then goes to
-  // the engine) and is no faster.
-  static constexpr std::uint64_t kTorusBoxBudget = 10;
-  static constexpr double kTorusLeaf = 1e-2;
   static constexpr int kRelaxations = 3;
 
  public:
@@ -308,6 +298,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     bool torus = false, no_problem = false;
     const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr);
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
+    const solver::SolverOptions options = placement_solver_options();
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
       auto pp = builder.problem(sigma, forbid, std::numeric_limits<std::size_t>::max());
       if (first) {
@@ -323,9 +314,6 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         return std::nullopt;
       }
       torus = pp->torus;
-      solver::SolverOptions options;
-      options.torus_box_budget = kTorusBoxBudget;
-      options.torus_leaf = kTorusLeaf;
       const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
       ++st.solves;
       st.solver_combinations += r.stats.combinations;
@@ -367,6 +355,20 @@ class SnowGlobeStrategy final : public SteinerStrategy {
 };
 
 }  // namespace
+
+solver::SolverOptions placement_solver_options() {
+  // A torus placement only has to land inside the torus for the next round to get a
+  // snow globe: large leaves (1% of the picking radius) and a small box budget.
+  // Measured on the three bench_refine inputs (2026-12-15): 40 boxes instead of 600 is
+  // 17-24% faster with 0.6-2.8% fewer vertices, every bound still met; (2026-12-17) 10
+  // instead of 40 another 8-16% faster (README example: 11% fewer instructions),
+  // vertices -0.9%, +1.7%, -0.6%. At 5 the search more often finds no certainly
+  // feasible point (the circumcentre then goes to the engine) and is no faster.
+  solver::SolverOptions options;
+  options.torus_box_budget = 10;
+  options.torus_leaf = 1e-2;
+  return options;
+}
 
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
                                    PlacementObjective objective, const BoundaryView* boundary)

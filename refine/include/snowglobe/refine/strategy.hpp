@@ -15,6 +15,7 @@
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/refine/quality.hpp>
 #include <snowglobe/refine/refiner.hpp>
+#include <snowglobe/solver/kkt_enumerator.hpp>
 #include <snowglobe/solver/problem.hpp>
 
 namespace snowglobe::refine {
@@ -92,6 +93,11 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // all that x's cavity can hold), so that the engine never rejects the point for
 // encroaching; when that leaves nothing, the strategy's fallbacks decide. Empty when the
 // tet has no picking region, or no snow globe and the torus fallback is off.
+// The solver options strategies 4-6 solve placement problems with: the defaults, except
+// that a torus placement (which needs a good point, not a tight enclosure) stops after
+// a few boxes. Exposed so that benchmarks solve the recorded problems the same way.
+solver::SolverOptions placement_solver_options();
+
 struct PlacementProblem {
   solver::Problem problem;
   bool torus = false;         // the region came from the spindle-torus fallback
