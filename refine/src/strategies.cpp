@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <unordered_set>
 
 namespace snowglobe::refine {
@@ -152,15 +153,36 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
   }
 }
 
+// Whether forbidden region fr, its slab of half-width 3 sigma l_g^3 / area, can meet the
+// search region (inside both balls): its slab meets both, and one of its balls each.
+// off: fr's plane's distance to the picking centre. The slab grows with sigma.
+bool region_meets(ForbiddenRegion& fr, double sigma, const Ball& pick, const Ball& globe, double& off) {
+  // (forbidden_region's own expression, so that the slab is the same to the bit.)
+  const double lg = fr.shortest_edge;
+  fr.half_width = 3.0 * sigma * lg * lg * lg / fr.area;
+  off = std::fabs(fr.normal[0] * pick.centre[0] + fr.normal[1] * pick.centre[1] + fr.normal[2] * pick.centre[2] - fr.offset);
+  const double off_globe = std::fabs(fr.normal[0] * globe.centre[0] + fr.normal[1] * globe.centre[1] +
+                                     fr.normal[2] * globe.centre[2] - fr.offset);
+  const bool slab_meets = off <= (fr.half_width + pick.radius) * (1 + 1e-9) &&
+                          off_globe <= (fr.half_width + globe.radius) * (1 + 1e-9);
+  return slab_meets &&
+         (balls_meet(fr.plus.centre.data(), fr.plus.radius, pick.centre.data(), pick.radius) ||
+          balls_meet(fr.minus.centre.data(), fr.minus.radius, pick.centre.data(), pick.radius)) &&
+         (balls_meet(fr.plus.centre.data(), fr.plus.radius, globe.centre.data(), globe.radius) ||
+          balls_meet(fr.minus.centre.data(), fr.minus.radius, globe.centre.data(), globe.radius));
+}
+
 // A placement problem's parts that do not depend on sigma_bar, gathered once per poor
 // tet (placement_problem's contract): the snow-globe strategy poses up to five problems
 // for one tet (sigma_bar, no forbidden regions, sigma_bar halved three times), and
 // gathering the members, faces, sites and boundary constraints was most of building each.
 class PlacementBuilder {
  public:
+  // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
+  // widest: facets whose region misses the search region even then are dropped here).
   PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                   PlacementObjective objective, const BoundaryView* boundary);
-  // The problem for this sigma_bar (empty when the tet has no picking region, or no snow
+                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap);
+  // The problem for this sigma_bar (at most sigma_cap) (empty when the tet has no picking region, or no snow
   // globe and the torus fallback is off). Copies the gathered base and adds the facets'
   // forbidden regions (or, for Angle, their weighted planes).
   std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets) const;
@@ -173,8 +195,11 @@ class PlacementBuilder {
   solver::Problem base_;
   std::vector<int> region_;               // base_'s conjuncts
   std::vector<Point3> sites_;             // Angle: the sites, used when no facet can become a sliver
-  std::vector<ForbiddenRegion> regions_;  // the facets that can bound x's cavity, in the faces' order
-  std::size_t cavity_dropped_ = 0;        // facets that cannot
+  double sigma_cap_;
+  // The facets that can bound x's cavity and whose region (at sigma_cap) meets the
+  // search region, in the faces' order.
+  std::vector<ForbiddenRegion> regions_;
+  std::size_t cavity_dropped_ = 0;        // facets that cannot, or whose region misses it
 };
 
 Placement circumcentre_of(const PoorTet& t) { return {t.circumcentre, Branch::Circumcenter}; }
@@ -296,7 +321,10 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     RefineStats& st = ctx.stats;
     const double sigma_bar = ctx.params.sigma_bar;
     bool torus = false, no_problem = false;
-    const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr);
+    // (Every sigma it asks for is sigma_bar or less: relaxations halve it, and 0 stands
+    // for sigma_bar.)
+    const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
+                                   sigma_bar);
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     const solver::SolverOptions options = placement_solver_options();
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
@@ -371,8 +399,8 @@ solver::SolverOptions placement_solver_options() {
 }
 
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                                   PlacementObjective objective, const BoundaryView* boundary)
-    : params_(params), objective_(objective) {
+                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap)
+    : params_(params), objective_(objective), sigma_cap_(sigma_cap) {
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
   const int opp = smallest_facet(t.p.data());
@@ -482,8 +510,11 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       ++cavity_dropped_;
       continue;
     }
-    if (auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar))
-      regions_.push_back(*fr);
+    auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar);
+    double off;
+    if (!fr) continue;
+    if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr);
+    else ++cavity_dropped_;
   }
   // The sigma-independent part of every problem, in the order problem() appends to it:
   // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
@@ -526,23 +557,11 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
   out.forbidden_dropped = cavity_dropped_;
   const double sig = objective_ == PlacementObjective::Distance ? sigma_bar : params_.sigma_bar;
   const double sigma = sig > 0 ? sig : params_.sigma_bar;
+  if (sigma > sigma_cap_) throw std::logic_error("PlacementBuilder::problem: sigma_bar above the builder's cap");
   std::vector<std::pair<double, ForbiddenRegion>> kept;
   for (ForbiddenRegion fr : regions_) {
-    // (forbidden_region's own expression, so that the slab is the same to the bit.)
-    const double lg = fr.shortest_edge;
-    fr.half_width = 3.0 * sigma * lg * lg * lg / fr.area;
-    // Does the region (B+ ∪ B-) ∩ slab meet the search region (inside both balls)?
-    const double off = std::fabs(fr.normal[0] * pick.centre[0] + fr.normal[1] * pick.centre[1] +
-                                 fr.normal[2] * pick.centre[2] - fr.offset);
-    const double off_globe = std::fabs(fr.normal[0] * globe.centre[0] + fr.normal[1] * globe.centre[1] +
-                                       fr.normal[2] * globe.centre[2] - fr.offset);
-    const bool slab_meets = off <= (fr.half_width + pick.radius) * (1 + 1e-9) &&
-                            off_globe <= (fr.half_width + globe.radius) * (1 + 1e-9);
-    const bool balls = (balls_meet(fr.plus.centre.data(), fr.plus.radius, pick.centre.data(), pick.radius) ||
-                        balls_meet(fr.minus.centre.data(), fr.minus.radius, pick.centre.data(), pick.radius)) &&
-                       (balls_meet(fr.plus.centre.data(), fr.plus.radius, globe.centre.data(), globe.radius) ||
-                        balls_meet(fr.minus.centre.data(), fr.minus.radius, globe.centre.data(), globe.radius));
-    if (!slab_meets || !balls) {
+    double off;
+    if (!region_meets(fr, sigma, pick, globe, off)) {
       ++out.forbidden_dropped;
       continue;
     }
@@ -583,7 +602,8 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
                                                   const PoorTet& t, PlacementObjective objective,
                                                   double sigma_bar, bool forbid, std::size_t max_facets,
                                                   const BoundaryView* boundary) {
-  return PlacementBuilder(mesh, params, t, objective, boundary).problem(sigma_bar, forbid, max_facets);
+  return PlacementBuilder(mesh, params, t, objective, boundary, std::max(sigma_bar, params.sigma_bar))
+      .problem(sigma_bar, forbid, max_facets);
 }
 
 std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind) {
