@@ -253,11 +253,12 @@ int run_mesh(const std::vector<std::string>& args) {
               static_cast<unsigned long long>(st.boundary_splits_refused),
               static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
   if (st.solves)
-    std::printf("snow globe  %llu built, %llu absent, %llu torus fallbacks, %llu empty picking regions, %llu sigma relaxations, %llu optimizer failures; "
+    std::printf("snow globe  %llu built, %llu absent, %llu torus fallbacks, %llu empty picking regions, %llu sigma relaxations, %llu optimizer failures (%llu problems empty without solving); "
                 "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated (then %llu signs decided in MPFR, %llu exactly), %llu approximate, %.3f s\n",
                 static_cast<unsigned long long>(st.snow_globes_built), static_cast<unsigned long long>(st.snow_globes_absent),
                 static_cast<unsigned long long>(st.torus_fallbacks), static_cast<unsigned long long>(st.picking_empty),
                 static_cast<unsigned long long>(st.sigma_relaxations), static_cast<unsigned long long>(st.optimizer_failed),
+                static_cast<unsigned long long>(st.placements_found_empty),
                 static_cast<unsigned long long>(st.solves), static_cast<double>(st.solver_sites) / static_cast<double>(st.solves),
                 static_cast<double>(st.solver_forbidden) / static_cast<double>(st.solves),
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),

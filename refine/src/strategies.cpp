@@ -98,8 +98,11 @@ bool balls_meet(const double* c1, double r1, const double* c2, double r2) {
 // diametral balls that meet it of the subfacets among faces and the subsegments among
 // the members' edges. The margins (relative 1e-9 of the radii) keep the rounded optimum
 // off the engine's exact tests, which reject points on a plane or strictly inside a ball.
+// True when the region is certainly empty: a diametral ball holds the whole picking ball
+// or globe, or the picking ball lies beyond a facet plane (by relative margins far above
+// the rounding of these tests).
 template <class Faces, class InDomain>
-void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& boundary, const std::vector<TetId>& members,
+bool add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& boundary, const std::vector<TetId>& members,
                               const Faces& faces, const InDomain& in_domain, const Ball& pick, const Ball& globe,
                               solver::Problem& pb, std::vector<int>& region) {
   constexpr double kMargin = 1e-9;
@@ -112,11 +115,15 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
   // region but makes every candidate on its sphere a tie the solver settles in
   // exact arithmetic (most of refinement's escalations).
   std::vector<std::pair<Point3, double>> balls;
+  bool empty = false;
   auto add_outside = [&](const Point3& centre, double r) {
     for (const auto& [c, s] : balls)
       if (s == r && c == centre) return;
     balls.push_back({centre, r});
     region.push_back(pb.outside(pb.add_ball(centre, r)));
+    const double hold = r * (1 - kMargin);
+    empty |= dist(centre.data(), pick.centre.data()) + pick.radius < hold ||
+             dist(centre.data(), globe.centre.data()) + globe.radius < hold;
   };
   for (const auto& [key, sides] : faces) {
     if (in_domain(sides[0]) == in_domain(sides[1])) continue;
@@ -129,6 +136,7 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
       boundary.facet_plane(f, n, d);
       const double off = n[0] * pick.centre[0] + n[1] * pick.centre[1] + n[2] * pick.centre[2] - d;
       if (off > -pick.radius * (1 + kMargin)) region.push_back(pb.inside(pb.add_halfspace(n, d - kMargin * pick.radius)));
+      empty |= off > pick.radius * (1 + kMargin) + kMargin * std::fabs(d);
     }
     Point3 cc;
     double r;
@@ -151,6 +159,7 @@ void add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
     const double r = 0.5 * dist(a, b);
     if (meets(m.data(), r)) add_outside(m, r * (1 + kMargin));
   }
+  return empty;
 }
 
 // Whether forbidden region fr, its slab of half-width 3 sigma l_g^3 / area, can meet the
@@ -191,6 +200,7 @@ class PlacementBuilder {
   const RefineParams& params_;
   PlacementObjective objective_;
   bool ready_ = false, torus_ = false;
+  bool empty_ = false;  // the boundary's constraints leave nothing (add_boundary_constraints)
   std::optional<Ball> pick_, globe_;
   solver::Problem base_;
   std::vector<int> region_;               // base_'s conjuncts
@@ -342,6 +352,10 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         return std::nullopt;
       }
       torus = pp->torus;
+      if (pp->empty) {
+        ++st.placements_found_empty;
+        return std::nullopt;
+      }
       const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
       ++st.solves;
       st.solver_combinations += r.stats.combinations;
@@ -503,19 +517,6 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     }
     return any_meets && !all_contain;
   };
-  // Each potential sliver facet's forbidden region, computed with params.sigma_bar: only
-  // the slab's half-width depends on sigma_bar, and problem() recomputes it.
-  for (const auto& [key, sides] : faces) {
-    if (!can_bound_cavity(sides)) {
-      ++cavity_dropped_;
-      continue;
-    }
-    auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar);
-    double off;
-    if (!fr) continue;
-    if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr);
-    else ++cavity_dropped_;
-  }
   // The sigma-independent part of every problem, in the order problem() appends to it:
   // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
   base_.reserve(site.size(), 2 + 16, 3 + 16);  // 16: a guess at the boundary's constraints
@@ -544,7 +545,21 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
       return b.in_domain == 1;
     };
-    add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
+    empty_ = add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
+  }
+  if (empty_) return;  // no forbidden region can matter
+  // Each potential sliver facet's forbidden region, computed with params.sigma_bar: only
+  // the slab's half-width depends on sigma_bar, and problem() recomputes it.
+  for (const auto& [key, sides] : faces) {
+    if (!can_bound_cavity(sides)) {
+      ++cavity_dropped_;
+      continue;
+    }
+    auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar);
+    double off;
+    if (!fr) continue;
+    if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr);
+    else ++cavity_dropped_;
   }
 }
 
@@ -554,6 +569,7 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
   const Ball& globe = *globe_;
   PlacementProblem out;
   out.torus = torus_;
+  out.empty = empty_;
   out.forbidden_dropped = cavity_dropped_;
   const double sig = objective_ == PlacementObjective::Distance ? sigma_bar : params_.sigma_bar;
   const double sigma = sig > 0 ? sig : params_.sigma_bar;

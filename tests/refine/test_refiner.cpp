@@ -405,6 +405,11 @@ class BoundaryChecking final : public sr::SteinerStrategy {
     if (plain && bounded) {
       collect(ctx.mesh);
       const ss::SolverResult r = ss::solve_branch_and_bound(bounded->problem);
+      // Found empty without solving: the certified solver must agree.
+      if (bounded->empty) {
+        ++found_empty;
+        EXPECT_EQ(r.status, ss::SolverResult::Status::Infeasible) << "a region flagged empty has a feasible point";
+      }
       if (r.status == ss::SolverResult::Status::Optimal) {
         ++optimal;
         constrained += bounded->problem.primitives().size() > plain->problem.primitives().size();
@@ -433,7 +438,7 @@ class BoundaryChecking final : public sr::SteinerStrategy {
     }
     return inner_->place(ctx, t);
   }
-  int optimal = 0, constrained = 0, emptied = 0, repeated = 0;
+  int optimal = 0, constrained = 0, emptied = 0, repeated = 0, found_empty = 0;
 
  private:
   bool inside_box(const double* x, double margin) const {
@@ -489,10 +494,13 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   BoundaryChecking strategy(box, seed);
   const sr::RefineResult r = sr::refine(dt, params, strategy);
   ASSERT_FALSE(r.budget_exhausted);
-  std::printf("seed %llu: %d optimal placements (%d with boundary constraints), %d regions emptied by the boundary\n",
-              static_cast<unsigned long long>(seed), strategy.optimal, strategy.constrained, strategy.emptied);
+  std::printf("seed %llu: %d optimal placements (%d with boundary constraints), %d regions emptied by the boundary (%d "
+              "found empty without solving)\n",
+              static_cast<unsigned long long>(seed), strategy.optimal, strategy.constrained, strategy.emptied,
+              strategy.found_empty);
   EXPECT_GE(strategy.constrained, 20);
   EXPECT_GE(strategy.emptied, 3);
+  EXPECT_GE(strategy.found_empty, 1);
   EXPECT_EQ(strategy.repeated, 0) << "placement problems with a repeated primitive";
   EXPECT_EQ(r.quality.poor_rho, 0u);
   EXPECT_EQ(r.quality.slivers, 0u);

@@ -134,6 +134,9 @@ struct RefineStats {
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
   std::uint64_t picking_empty = 0;  // no picking region (R <= gamma l, or a flat tet): circumcentre
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
+  // Placement problems not solved: the boundary's constraints certainly leave nothing
+  // (PlacementProblem::empty); they count as failed attempts.
+  std::uint64_t placements_found_empty = 0;
   std::uint64_t liteng_tries = 0;
   // Optimizer statistics summed over the strategy's solves.
   std::uint64_t solves = 0, solver_combinations = 0, solver_candidates = 0, solver_escalated = 0;

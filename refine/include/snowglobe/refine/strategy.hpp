@@ -103,6 +103,10 @@ struct PlacementProblem {
   bool torus = false;         // the region came from the spindle-torus fallback
   std::size_t facets = 0;     // potential sliver facets used
   std::size_t forbidden_dropped = 0;  // facets whose forbidden region misses the search region
+  // The region is certainly empty, without solving: a diametral ball of the boundary
+  // holds the whole picking ball or globe, or the picking ball lies beyond a facet
+  // plane. The problem then omits the forbidden regions (they cannot matter).
+  bool empty = false;
 };
 enum class PlacementObjective : std::uint8_t { Distance, Angle };
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,
