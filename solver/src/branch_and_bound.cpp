@@ -765,7 +765,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
       ub = widen_up(h1);
     }
-    if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound)) {
+    // (Boxes the second-order bound will see skip it: that bound is tighter, and the two
+    // cost as much as the second alone -- measured, 4% fewer instructions on refinement
+    // problems, the same on the bench's.)
+    const bool second_order = !planes && !has_torus && ns <= kBoundSites && box.depth >= kBoundDepth;
+    if (!planes && ns >= 2 && ub >= std::max(e.incumbent(), point_bound) && !second_order) {
       // The nearer of the two sites with the smallest single-site bounds bounds F too,
       // and much more tightly where their cells meet (half the boxes, or fewer).
       const double p1[3] = {site_x[box.sites + q1], site_y[box.sites + q1], site_z[box.sites + q1]};
