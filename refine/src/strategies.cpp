@@ -191,9 +191,9 @@ class PlacementBuilder {
   // widest: facets whose region misses the search region even then are dropped here).
   PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
                    PlacementObjective objective, const BoundaryView* boundary, double sigma_cap);
-  // The problem for this sigma_bar (at most sigma_cap) (empty when the tet has no picking region, or no snow
-  // globe and the torus fallback is off). Copies the gathered base and adds the facets'
-  // forbidden regions (or, for Angle, their weighted planes).
+  // The problem for this sigma_bar, at most sigma_cap (empty when the tet has no picking
+  // region, or no snow globe and the torus fallback is off). Copies the gathered base and
+  // adds the facets' forbidden regions (or, for Angle, their weighted planes).
   std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets) const;
 
  private:
@@ -335,8 +335,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     // for sigma_bar.)
     const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
                                    sigma_bar);
-    // The optimum of one placement problem, or nothing (no problem, or an empty region).
     const solver::SolverOptions options = placement_solver_options();
+    // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
       auto pp = builder.problem(sigma, forbid, std::numeric_limits<std::size_t>::max());
       if (first) {
@@ -556,8 +556,8 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       continue;
     }
     auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar);
-    double off;
     if (!fr) continue;
+    double off;
     if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr);
     else ++cavity_dropped_;
   }

@@ -74,6 +74,11 @@ class SteinerStrategy {
 
 std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 
+// The solver options strategies 4-6 solve placement problems with: the defaults, except
+// that a torus placement (which needs a good point, not a tight enclosure) stops after
+// a few boxes. Exposed so that benchmarks solve the recorded problems the same way.
+solver::SolverOptions placement_solver_options();
+
 // The placement problem strategies 4-6 hand to the optimizer for a poor tet, exposed so
 // that tests and experiments can solve it otherwise (brute force) and compare.
 //
@@ -93,11 +98,6 @@ std::unique_ptr<SteinerStrategy> make_strategy(StrategyKind kind);
 // all that x's cavity can hold), so that the engine never rejects the point for
 // encroaching; when that leaves nothing, the strategy's fallbacks decide. Empty when the
 // tet has no picking region, or no snow globe and the torus fallback is off.
-// The solver options strategies 4-6 solve placement problems with: the defaults, except
-// that a torus placement (which needs a good point, not a tight enclosure) stops after
-// a few boxes. Exposed so that benchmarks solve the recorded problems the same way.
-solver::SolverOptions placement_solver_options();
-
 struct PlacementProblem {
   solver::Problem problem;
   bool torus = false;         // the region came from the spindle-torus fallback
