@@ -311,12 +311,11 @@ class LiTengStrategy final : public SteinerStrategy {
 };
 
 // Strategies 4 and 5: the certified optimizer over the placement problem, with the
-// fallbacks of DESIGN.md section 3 when the feasible set is empty. Distance: first the
-// region without forbidden regions -- when even that is empty (the boundary's diametral
-// balls and planes, or the two balls, leave nothing) no sigma can help and the
-// circumcentre goes to the engine, which splits what it encroaches; otherwise sigma_bar
-// halved up to three times, and last that region's own optimum. Angle has no forbidden
-// regions to relax.
+// fallbacks of DESIGN.md section 3 when the feasible set is empty. Distance: sigma_bar
+// halved up to three times, then the region without forbidden regions; when even that is
+// empty (the boundary's diametral balls and planes, or the two balls, leave nothing) no
+// sigma could help and the circumcentre goes to the engine, which splits what it
+// encroaches. Angle has no forbidden regions to relax.
 class SnowGlobeStrategy final : public SteinerStrategy {
   static constexpr int kRelaxations = 3;
 
@@ -330,7 +329,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   Placement place(const StrategyContext& ctx, const PoorTet& t) override {
     RefineStats& st = ctx.stats;
     const double sigma_bar = ctx.params.sigma_bar;
-    bool torus = false, no_problem = false;
+    bool torus = false, no_problem = false, empty = false;
     // (Every sigma it asks for is sigma_bar or less: relaxations halve it, and 0 stands
     // for sigma_bar.)
     const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
@@ -352,6 +351,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         return std::nullopt;
       }
       torus = pp->torus;
+      empty = pp->empty;
       if (pp->empty) {
         ++st.placements_found_empty;
         return std::nullopt;
@@ -374,22 +374,24 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     if (auto x = attempt(sigma_bar, forbid, true)) return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
     // No picking region, or no snow globe without the torus fallback: the circumcentre.
     if (no_problem) return circumcentre_of(t);
-    if (!forbid) {
+    // (A region the boundary certainly empties stays empty for every sigma.)
+    if (!forbid || empty) {
       ++st.optimizer_failed;
       return circumcentre_of(t);
     }
-    const std::optional<Point3> free = attempt(0, false, false);
-    if (!free) {
-      ++st.optimizer_failed;
-      return circumcentre_of(t);
-    }
+    // The relaxations before the region without forbidden regions: each is a subset of
+    // it, so the first that holds a point is the answer either way, and the free solve
+    // is needed only when none does (measured: fewer solves than trying it first).
     double sigma = sigma_bar;
     for (int k = 0; k < kRelaxations; ++k) {
       sigma *= 0.5;
       ++st.sigma_relaxations;
       if (auto x = attempt(sigma, true, false)) return {*x, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
     }
-    return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
+    if (const std::optional<Point3> free = attempt(0, false, false))
+      return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
+    ++st.optimizer_failed;
+    return circumcentre_of(t);
   }
 
  private:
