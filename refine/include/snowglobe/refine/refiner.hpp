@@ -62,9 +62,10 @@ struct RefineParams {
   // every point of it is at least gamma*l from every vertex. gamma in [0, 1] (0: Li and
   // Teng's delta*R alone), delta in (0, 1] (1: the paper's R - gamma*l alone). The cap
   // delta = 0.2 was chosen by measurement (2026-12-17, README example and the three
-  // bench_refine inputs, snow globe): against delta = 1 it has 0.3-3% fewer vertices at
-  // rho_bar 1.4, 7% fewer at 1.2, the same at 2.0, and the placement problems shrink
-  // (4 forbidden regions on average instead of 16), so refinement runs 1.3-1.7x faster.
+  // bench_refine inputs, snow globe): against delta = 1 it has 2% fewer vertices on the
+  // cube and graded inputs and 0.3% more on the box at rho_bar 1.4, 7% fewer at 1.2, the
+  // same at 2.0, and the placement problems shrink (4 forbidden regions on average
+  // instead of 16), so refinement runs 1.3-1.7x faster.
   double gamma = 1.0;
   double delta = 0.2;
   double max_volume = 0;  // > 0: tets larger than this are poor
