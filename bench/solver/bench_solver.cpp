@@ -166,8 +166,6 @@ void refinement_instances(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(refinement_instances)->ArgName("torus")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-
 // Arguments: sites, forbidden regions.
 BENCHMARK(run<ss::solve_pruned>)->Name("pruned")->Args({10, 2})->Args({30, 5})->Args({60, 20})
     ->Unit(benchmark::kMillisecond);
@@ -175,4 +173,7 @@ BENCHMARK(run<ss::solve_branch_and_bound>)->Name("branch_and_bound")->Args({10, 
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(run<ss::solve_brute_force>)->Name("brute_force")->Args({10, 2})->Args({30, 5})
     ->Unit(benchmark::kMillisecond)->Iterations(1);
+// Last: building the recorded problems runs a refinement, and the synthetic rows measured
+// after it varied by up to 30% between builds with equal instruction counts (heap layout).
+BENCHMARK(refinement_instances)->ArgName("torus")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
