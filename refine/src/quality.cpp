@@ -78,25 +78,24 @@ TetQuality tet_quality(const double* a, const double* b, const double* c, const 
   q.sigma = q.shortest_edge > 0 ? std::fabs(q.volume) / (q.shortest_edge * l2[emin]) : 0.0;
   q.sigma_normalized = q.sigma / kRegularSigma;
 
-  // Dihedral angle at edge (i, j) between the faces through k and l: the angle between
-  // the components of k - i and l - i orthogonal to the edge, by atan2 (accurate near 0
-  // and pi, where acos is not).
+  // Dihedral angle at edge (i, j) between the faces opposite k and l: with the faces'
+  // area vectors n (all outward or all inward: each face taken in the order that makes
+  // it, with its opposite vertex first, an even permutation of the tet),
+  // |n_k x n_l| = 6 |V| |ij| and n_k . n_l = -|n_k| |n_l| cos(angle), so atan2 of the two
+  // (accurate near 0 and pi, where acos is not) from four cross products.
+  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  V3 n[4];
   double area = 0;
   for (int f = 0; f < 4; ++f) {
-    const double* t[3];
-    for (int i = 0, n = 0; i < 4; ++i)
-      if (i != f) t[n++] = p[i];
-    area += 0.5 * norm(cross(sub(t[1], t[0]), sub(t[2], t[0])));
+    n[f] = cross(sub(p[kFace[f][1]], p[kFace[f][0]]), sub(p[kFace[f][2]], p[kFace[f][0]]));
+    area += 0.5 * norm(n[f]);
   }
   for (int e = 0; e < 6; ++e) {
     const int i = kTetEdges[e][0], j = kTetEdges[e][1];
-    int others[2], n = 0;
+    int others[2], m = 0;
     for (int k = 0; k < 4; ++k)
-      if (k != i && k != j) others[n++] = k;
-    const V3 edge = sub(p[j], p[i]);
-    const V3 nk = cross(edge, sub(p[others[0]], p[i]));
-    const V3 nl = cross(edge, sub(p[others[1]], p[i]));
-    q.dihedral[e] = std::atan2(norm(cross(nk, nl)), dot(nk, nl));
+      if (k != i && k != j) others[m++] = k;
+    q.dihedral[e] = std::atan2(std::fabs(det) * std::sqrt(l2[e]), -dot(n[others[0]], n[others[1]]));
   }
   q.min_dihedral = *std::min_element(q.dihedral.begin(), q.dihedral.end());
   q.max_dihedral = *std::max_element(q.dihedral.begin(), q.dihedral.end());
