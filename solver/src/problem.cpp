@@ -82,14 +82,21 @@ int Problem::add_halfspace(const Vec3& normal, double offset) {
   return static_cast<int>(primitives_.size()) - 1;
 }
 int Problem::add_spindle_torus(const Vec3& a, const Vec3& b, double radius) {
-  Rational ww = 0;
-  for (int k = 0; k < 3; ++k) {
-    const Rational d = to_rational(b[k]) - to_rational(a[k]);
-    ww += d * d;
+  if (a == b) throw std::invalid_argument("spindle torus: the axis ends coincide");
+  const char* const too_small = "spindle torus: the generating radius must exceed half the axis length";
+  if (!(std::isfinite(radius) && radius > 0)) throw std::invalid_argument(too_small);
+  // 4 r² > |b - a|² in doubles when the margin covers the rounding (each side within a
+  // few ulps, relative, plus an absolute term for underflow); exactly otherwise.
+  double ww_d = 0;
+  for (int k = 0; k < 3; ++k) ww_d += (b[k] - a[k]) * (b[k] - a[k]);
+  if (!(4 * radius * radius * (1 - 1e-14) > ww_d * (1 + 1e-14) + 1e-290)) {
+    Rational ww = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Rational d = to_rational(b[k]) - to_rational(a[k]);
+      ww += d * d;
+    }
+    if (4 * to_rational(radius) * to_rational(radius) <= ww) throw std::invalid_argument(too_small);
   }
-  if (ww == 0) throw std::invalid_argument("spindle torus: the axis ends coincide");
-  if (!(std::isfinite(radius) && radius > 0) || 4 * to_rational(radius) * to_rational(radius) <= ww)
-    throw std::invalid_argument("spindle torus: the generating radius must exceed half the axis length");
   primitives_.push_back({Primitive::Kind::Torus, a, radius, b});
   return static_cast<int>(primitives_.size()) - 1;
 }

@@ -264,3 +264,18 @@ TEST(Torus, ProblemFormat) {
     EXPECT_EQ(e.line(), 2u);
   }
 }
+
+// The radius bound is exact: half the axis (here |ab| = 5) is refused, the next double
+// above it accepted, though the two differ by far less than the double filter's margin.
+TEST(Torus, RadiusBoundIsExact) {
+  for (const ss::Vec3& b : {ss::Vec3{3, 4, 0}, ss::Vec3{0, 3, 4}, ss::Vec3{1, 0, 0}}) {
+    const double half = 0.5 * std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    ss::Problem p;
+    EXPECT_THROW(p.add_spindle_torus({0, 0, 0}, b, half), std::invalid_argument);
+    EXPECT_THROW(p.add_spindle_torus({0, 0, 0}, b, std::nextafter(half, 0.0)), std::invalid_argument);
+    EXPECT_NO_THROW(p.add_spindle_torus({0, 0, 0}, b, std::nextafter(half, 10.0)));
+  }
+  ss::Problem p;
+  EXPECT_THROW(p.add_spindle_torus({1, 2, 3}, {1, 2, 3}, 1.0), std::invalid_argument);
+  EXPECT_THROW(p.add_spindle_torus({0, 0, 0}, {1, 0, 0}, std::nan("")), std::invalid_argument);
+}
