@@ -137,14 +137,6 @@ int Domain::common_facet(const VertexId* v, int n) const {
   return -1;
 }
 
-bool Domain::flat(const core::Delaunay& mesh, TetId t) const {
-  if (!mesh.is_finite(t)) return false;
-  const VertexId* v = mesh.vertices(t);
-  for (int i = 0; i < 4; ++i)
-    if (!on_boundary(v[i])) return false;
-  return common_facet(v, 4) >= 0;
-}
-
 bool Domain::strictly_inside(const double* x) const {
   for (const auto& p : facet_plane_)
     if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != predicates::Sign::Negative) return false;

@@ -43,7 +43,12 @@ class Domain {
   int common_facet(const VertexId* v, int n) const;
 
   // A finite tet all of whose vertices lie on one facet (flat: not in the domain).
-  bool flat(const core::Delaunay& mesh, TetId t) const;
+  bool flat(const core::Delaunay& mesh, TetId t) const {
+    // Inline up to the first vertex off the boundary (most tets have one).
+    if (!mesh.is_finite(t)) return false;
+    const VertexId* v = mesh.vertices(t);
+    return on_boundary(v[0]) && on_boundary(v[1]) && on_boundary(v[2]) && on_boundary(v[3]) && common_facet(v, 4) >= 0;
+  }
   bool domain_tet(const core::Delaunay& mesh, TetId t) const { return mesh.is_finite(t) && !flat(mesh, t); }
   // Whether facet f of domain tet t is a subfacet: the tet across is a ghost or flat.
   bool boundary_face(const core::Delaunay& mesh, TetId t, int f) const {

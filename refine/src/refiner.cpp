@@ -313,27 +313,36 @@ class Engine {
   // cavity.
   void encroached(const double* x, VertexId hint, std::vector<Key3>& segs, std::vector<Key3>& tris) {
     conflict_region(x, hint);
-    std::set<Key3> seen;
+    // Each element tested once, in the order first met. A cavity usually holds a handful
+    // of boundary elements: a list, and a tree only past a few dozen.
+    std::vector<Key3>& seen = seen_;
+    seen.clear();
+    std::set<Key3> many;
+    auto first_time = [&](const Key3& k) {
+      if (!many.empty()) return many.insert(k).second;
+      if (std::find(seen.begin(), seen.end(), k) != seen.end()) return false;
+      seen.push_back(k);
+      if (seen.size() > 32) many.insert(seen.begin(), seen.end());
+      return true;
+    };
     for (TetId c : cavity_) {
       const VertexId* v = m_.vertices(c);
+      const bool in_domain = domain_.domain_tet(m_, c);
       for (int f = 0; f < 4; ++f) {
         const TetId u = core::tet_of(m_.neighbors(c)[f]);
         // The subfacet between a domain tet and a ghost or flat one, seen from either.
-        const bool here = domain_.domain_tet(m_, c) && domain_.boundary_face(m_, c, f);
-        const bool there = !domain_.domain_tet(m_, c) && domain_.domain_tet(m_, u);
-        if (!here && !there) continue;
+        if (in_domain ? !domain_.boundary_face(m_, c, f) : !domain_.domain_tet(m_, u)) continue;
         const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], d = v[core::kFacetVertex[f][2]];
         if (a == core::kGhost || b == core::kGhost || d == core::kGhost) continue;
         const Key3 k = tri_key(a, b, d);
-        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(d), x))
-          tris.push_back(k);
+        if (first_time(k) && detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(d), x)) tris.push_back(k);
       }
       if (m_.is_ghost(c)) continue;
       for (const auto& e : kTetEdges) {
         const VertexId a = v[e[0]], b = v[e[1]];
         if (domain_.subsegment(a, b) < 0) continue;
         const Key3 k = seg_key(a, b);
-        if (seen.insert(k).second && detail::in_diametral_ball(m_.point(a), m_.point(b), x)) segs.push_back(k);
+        if (first_time(k) && detail::in_diametral_ball(m_.point(a), m_.point(b), x)) segs.push_back(k);
       }
     }
   }
@@ -583,6 +592,7 @@ class Engine {
   std::set<Key3> refused_;
   std::vector<std::uint32_t> gen_;
   std::vector<TetId> cavity_, scratch_;
+  std::vector<Key3> seen_;  // encroached's scratch
   P3 cavity_point_{};
   bool cavity_valid_ = false;
   std::vector<Key3> at_risk_;
