@@ -181,6 +181,22 @@ bool region_meets(ForbiddenRegion& fr, double sigma, const Ball& pick, const Bal
           balls_meet(fr.minus.centre.data(), fr.minus.radius, globe.centre.data(), globe.radius));
 }
 
+// Whether the slab of face abc's forbidden region at sigma certainly misses the picking
+// ball, so that region_meets would drop the face: region_meets' slab test multiplied
+// by |N| for the face's normal N = (b - a) x (c - a) (|N| = 2 area, half-width
+// 6 sigma l³ / |N|), with margins far above the rounding of either test. It needs no
+// circumcircle, and most faces fail it (the README example: 36 of 41 per placement).
+bool slab_misses(const double* a, const double* b, const double* c, double sigma, const Ball& pick) {
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const double l2 = std::min({u[0] * u[0] + u[1] * u[1] + u[2] * u[2], v[0] * v[0] + v[1] * v[1] + v[2] * v[2], dist2(b, c)});
+  const double* x = pick.centre.data();
+  const double off = std::fabs(n[0] * (x[0] - a[0]) + n[1] * (x[1] - a[1]) + n[2] * (x[2] - a[2]));
+  const double scale = std::max({std::fabs(x[0]), std::fabs(x[1]), std::fabs(x[2]), std::fabs(a[0]), std::fabs(a[1]), std::fabs(a[2])});
+  return off > (6.0 * sigma * l2 * std::sqrt(l2) + pick.radius * nn) * (1 + 1e-6) + 1e-9 * nn * scale;
+}
+
 // A placement problem's parts that do not depend on sigma_bar, gathered once per poor
 // tet (placement_problem's contract): the snow-globe strategy poses up to five problems
 // for one tet (sigma_bar, no forbidden regions, sigma_bar halved three times), and
@@ -556,6 +572,10 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   // the slab's half-width depends on sigma_bar, and problem() recomputes it.
   for (const auto& [key, sides] : faces) {
     if (!can_bound_cavity(sides)) {
+      ++cavity_dropped_;
+      continue;
+    }
+    if (slab_misses(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), sigma_cap_, pick)) {
       ++cavity_dropped_;
       continue;
     }
