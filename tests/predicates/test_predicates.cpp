@@ -224,6 +224,36 @@ TEST(Predicates, IntegerLatticesAtBothEndsOfTheRange) {
   EXPECT_GT(zeros, n / 40) << "a lattice family must contain exact degeneracies";
 }
 
+// Points in an axis-parallel plane (orient3d answers 0 from a zero difference column
+// without the adaptive stages), and next to one: a single coordinate one ulp off the
+// plane, and planes at the smallest and huge admissible offsets.
+TEST(Predicates, AxisParallelPlanesAgreeWithOracle) {
+  st::Rng rng(st::test_seed(1006));
+  Checker ch;
+  const long n = st::scaled(40000);
+  const double offsets[] = {0.0, 0.5, -3.25, 0x1p-140, 0x1p-100, 0x1p+170, 0.1};  // all admissible
+  long zeros = 0;
+  for (long i = 0; i < n; ++i) {
+    const int axis = static_cast<int>(i % 3);
+    const double level = offsets[(i / 3) % 7];
+    std::array<P, 5> p;
+    for (P& q : p) {
+      q = random_point(rng, -1, 1);
+      q[static_cast<std::size_t>(axis)] = level;
+    }
+    if (i % 2) {  // one coordinate just off the plane
+      double& x = p[rng.integer(0, 4)][static_cast<std::size_t>(axis)];
+      x = std::nextafter(x, rng.integer(0, 1) ? INFINITY : -INFINITY);
+      if (!sp::is_admissible(x)) x = level;
+    }
+    check_all(ch, p);
+    zeros += sp::orient3d(p[0].data(), p[1].data(), p[2].data(), p[3].data()) == sp::Sign::Zero;
+  }
+  ch.report("planes");
+  EXPECT_EQ(ch.failures, 0) << ch.first_failure;
+  EXPECT_GT(zeros, n / 3) << "the family must contain exactly coplanar quadruples";
+}
+
 TEST(Predicates, HugeAndTinyNearDegenerate) {
   st::Rng rng(st::test_seed(1005));
   Checker ch;

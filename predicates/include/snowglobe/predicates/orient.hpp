@@ -67,6 +67,10 @@ inline Sign orient3d(const double* a, const double* b, const double* c, const do
   const double my = detail::max_abs(uy, vy, wy);
   const double mz = detail::max_abs(uz, vz, wz);
   if (std::fabs(det) > detail::kO3dSemiStatic * (mx * my * mz)) return sign_of(det);
+  // Four points in one axis-parallel plane (a box's facets, which refinement fills with
+  // points): a difference of doubles rounds to 0 only when they are equal (gradual
+  // underflow), so a zero column makes the determinant exactly 0.
+  if (mx == 0 || my == 0 || mz == 0) return Sign::Zero;
   const double permanent = (std::fabs(vxwy) + std::fabs(wxvy)) * std::fabs(uz) +
                            (std::fabs(wxuy) + std::fabs(uxwy)) * std::fabs(vz) +
                            (std::fabs(uxvy) + std::fabs(vxuy)) * std::fabs(wz);
