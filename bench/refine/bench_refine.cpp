@@ -212,9 +212,15 @@ int main(int argc, char** argv) {
                     v.min_dihedral);
       Row row{in.name, method, s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
-      char note[160];
+      char note[200];
       const bool missed = r.quality.poor_rho || r.quality.small_dihedral;
-      std::snprintf(note, sizeof note, "%.0f Steiner/s%s%s", static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
+      // Where the Steiner points went: the boundary's splits follow the same rules for
+      // every strategy (encroachment), so the strategies differ mostly in the interior.
+      const std::uint64_t on_boundary = r.stats.by_branch[static_cast<int>(sr::Branch::SegmentSplit)] +
+                                        r.stats.by_branch[static_cast<int>(sr::Branch::FacetSplit)];
+      std::snprintf(note, sizeof note, "%.0f Steiner/s, %llu interior + %llu boundary%s%s",
+                    static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
+                    static_cast<unsigned long long>(r.stats.steiner - on_boundary), static_cast<unsigned long long>(on_boundary),
                     missed ? ", bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
       row.note = note;
       if (missed || r.budget_exhausted) ++failures;
