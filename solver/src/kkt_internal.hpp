@@ -1127,6 +1127,45 @@ class Enumerator {
     if (din_.ball[j]) return sgn(dot(sub(x, din_.C[j]), sub(x, din_.C[j])) - (dot(din_.C[j], din_.C[j]) - din_.Cterm[j]));
     return sgn(dot(din_.C[j], x) - din_.Cterm[j]);
   }
+  // The sign of primitive j's g over the world box [lo, hi] (a point when lo == hi), in
+  // plain doubles with relative margins (Unknown when they cannot tell): a ball by the
+  // range of |x - c|² (three rounded squares of rounded differences, whose signs are
+  // exact: relative error below 6u) against r² (one rounding), a halfspace by the
+  // extreme corners (error below 4u of the sum of magnitudes), a torus by intervals.
+  // A few times cheaper than interval_sign's outward rounding of every operation; the
+  // answer's rounding asks it for every primitive.
+  Sgn box_sign(std::size_t j, const double* lo, const double* hi) const {
+    if (din_.torus[j]) {
+      const V3<DI> x = to_local({DI(lo[0], hi[0]), DI(lo[1], hi[1]), DI(lo[2], hi[2])});
+      return interval_sign(j, x);
+    }
+    constexpr double kRel = 1e-15, kAbs = 1e-300;  // kRel > 8u
+    const Primitive& q = pr_.primitives()[j];
+    if (q.kind == Primitive::Kind::Ball) {
+      double mn = 0, mx = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double a = lo[k] - q.v[k], b = hi[k] - q.v[k];
+        const double a2 = a * a, b2 = b * b;
+        mx += std::max(a2, b2);
+        mn += a > 0 ? a2 : (b < 0 ? b2 : 0.0);
+      }
+      const double r2 = q.s * q.s;
+      if (mn * (1 - kRel) - kAbs > r2 * (1 + kRel) + kAbs) return Sgn::Pos;
+      if (mx * (1 + kRel) + kAbs < r2 * (1 - kRel) - kAbs) return Sgn::Neg;
+      return Sgn::Unknown;
+    }
+    double mn = -q.s, mx = -q.s, mag = std::fabs(q.s);
+    for (int k = 0; k < 3; ++k) {
+      const double a = q.v[k] * lo[k], b = q.v[k] * hi[k];
+      mn += std::min(a, b);
+      mx += std::max(a, b);
+      mag += std::max(std::fabs(a), std::fabs(b));
+    }
+    const double err = mag * kRel + kAbs;
+    if (mn - err > 0) return Sgn::Pos;
+    if (mx + err < 0) return Sgn::Neg;
+    return Sgn::Unknown;
+  }
   // Whether the double point x lies in closure(S): intervals first, exact for the
   // primitives they cannot decide.
   bool feasible_point(const Vec3& x) const {
@@ -1172,9 +1211,8 @@ class Enumerator {
     double reach = 0;
     for (std::size_t k = 0; k < 3; ++k) reach = std::max(reach, next_up(std::fabs(x[k])) - std::fabs(x[k]));
     reach *= 4096;
-    V3<DI> hull;
-    for (std::size_t k = 0; k < 3; ++k) hull[k] = DI(next_down(next_down(x[k] - reach)), next_up(next_up(x[k] + reach)));
-    const V3<DI> local = to_local(hull);
+    double hull_lo[3], hull_hi[3];
+    for (std::size_t k = 0; k < 3; ++k) hull_lo[k] = next_down(next_down(x[k] - reach)), hull_hi[k] = next_up(next_up(x[k] + reach));
     std::vector<signed char>& sg = known_;
     sg.assign(np, 0);
     constexpr int kFree = 7;
@@ -1183,7 +1221,7 @@ class Enumerator {
     for (std::size_t j = 0; j < np && fits; ++j) {
       const bool active = std::find(M.begin(), M.end(), static_cast<int>(j)) != M.end();
       if (!active) {
-        const Sgn s = interval_sign(j, local);
+        const Sgn s = box_sign(j, hull_lo, hull_hi);
         if (s == Sgn::Pos || s == Sgn::Neg) {
           sg[j] = static_cast<signed char>(as_int(s));
           continue;
@@ -1250,9 +1288,8 @@ class Enumerator {
     };
     auto feasible = [&](const Vec3& y) {
       if (!fits) return feasible_point(y);
-      const V3<DI> yi = to_local({DI(y[0]), DI(y[1]), DI(y[2])});
       for (int q = 0; q < n_free; ++q) {
-        const Sgn s = interval_sign(static_cast<std::size_t>(free[q]), yi);
+        const Sgn s = box_sign(static_cast<std::size_t>(free[q]), y.data(), y.data());
         sg[static_cast<std::size_t>(free[q])] =
             static_cast<signed char>((s == Sgn::Pos || s == Sgn::Neg) ? as_int(s) : pr_.primitive_sign(free[q], y));
       }
