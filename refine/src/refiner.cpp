@@ -8,7 +8,6 @@
 #include <cmath>
 #include <deque>
 #include <limits>
-#include <queue>
 #include <set>
 #include <stdexcept>
 #include <unordered_set>
@@ -115,6 +114,50 @@ struct Entry {
   std::uint32_t gen;
   // std::priority_queue keeps the largest on top: "larger" = later.
   bool operator<(const Entry& o) const { return key != o.key ? key > o.key : ids > o.ids; }
+};
+
+// The queue of poor tets: a 4-ary heap of Entry, the earliest (by Entry's order) on
+// top -- the order std::priority_queue<Entry> gives, so the meshes are the same. It
+// holds tens of thousands of entries (most of them stale by the time they surface), and
+// popping was a cache miss per level of a binary heap: four children share two cache
+// lines, and there are half as many levels.
+class PoorTetQueue {
+ public:
+  bool empty() const noexcept { return heap_.empty(); }
+  const Entry& top() const noexcept { return heap_.front(); }
+  void push(const Entry& e) {
+    std::size_t i = heap_.size();
+    heap_.push_back(e);
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / 4;
+      if (!(heap_[parent] < e)) break;  // the parent comes first
+      heap_[i] = heap_[parent];
+      i = parent;
+    }
+    heap_[i] = e;
+  }
+  void pop() {
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    const std::size_t n = heap_.size();
+    if (n == 0) return;
+    std::size_t i = 0;
+    for (;;) {
+      const std::size_t first = 4 * i + 1;
+      if (first >= n) break;
+      std::size_t best = first;
+      const std::size_t end = std::min(first + 4, n);
+      for (std::size_t c = first + 1; c < end; ++c)
+        if (heap_[best] < heap_[c]) best = c;  // c comes before best
+      if (!(last < heap_[best])) break;
+      heap_[i] = heap_[best];
+      i = best;
+    }
+    heap_[i] = last;
+  }
+
+ private:
+  std::vector<Entry> heap_;
 };
 
 using Key3 = std::array<VertexId, 3>;  // a boundary element; segments have [2] = kNone
@@ -587,7 +630,7 @@ class Engine {
   DomainView view_;
   CircumballCache circumballs_;  // (declared before ctx_, which points to it)
   StrategyContext ctx_;
-  std::priority_queue<Entry> queue_;
+  PoorTetQueue queue_;
   std::deque<Split> segments_, facets_;
   std::set<Key3> refused_;
   std::vector<std::uint32_t> gen_;
