@@ -112,7 +112,7 @@ struct Entry {
   std::array<VertexId, 4> ids;  // sorted: the deterministic tie-break
   TetId tet;
   std::uint32_t gen;
-  // std::priority_queue keeps the largest on top: "larger" = later.
+  // "Larger" = later (std::priority_queue's order: the largest on top).
   bool operator<(const Entry& o) const { return key != o.key ? key > o.key : ids > o.ids; }
 };
 
@@ -120,7 +120,9 @@ struct Entry {
 // top -- the order std::priority_queue<Entry> gives, so the meshes are the same. It
 // holds tens of thousands of entries (most of them stale by the time they surface), and
 // popping was a cache miss per level of a binary heap: four children share two cache
-// lines, and there are half as many levels.
+// lines, and there are half as many levels. (A heap of 16-byte (key, slot) items with
+// the entries apart was slower: keys tie often -- the tets around a shortest edge share
+// it -- and each tie then read two entries elsewhere.)
 class PoorTetQueue {
  public:
   bool empty() const noexcept { return heap_.empty(); }
