@@ -84,7 +84,6 @@ void validate(const RefineParams& p) {
 struct Measure {
   double shortest = 0, R = kInf, volume = 0;
   P3 centre{};
-  bool has_centre = false;
 };
 Measure measure(const double* p[4]) {
   Measure m;
@@ -94,8 +93,7 @@ Measure measure(const double* p[4]) {
     l2 = std::min(l2, dx * dx + dy * dy + dz * dz);
   }
   m.shortest = std::sqrt(l2);
-  m.has_centre = circumcenter(p[0], p[1], p[2], p[3], m.centre.data());
-  if (m.has_centre) {
+  if (circumcenter(p[0], p[1], p[2], p[3], m.centre.data())) {
     const double dx = m.centre[0] - p[0][0], dy = m.centre[1] - p[0][1], dz = m.centre[2] - p[0][2];
     m.R = std::sqrt(dx * dx + dy * dy + dz * dz);
   }
@@ -204,7 +202,7 @@ class DomainView final : public BoundaryView {
 class Engine {
  public:
   Engine(Delaunay& m, const RefineParams& p, SteinerStrategy& s, EventLog* log)
-      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), view_(m, domain_), ctx_{m, p, stats_, rng_, &view_, &circumballs_} {}
+      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), view_(m, domain_), ctx_{m, p, stats_, rng_, &view_} {}
 
   RefineResult run() {
     const auto start = std::chrono::steady_clock::now();
@@ -274,7 +272,6 @@ class Engine {
     const VertexId* v = m_.vertices(t);
     const double* p[4] = {m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), m_.point(v[3])};
     const Measure q = measure(p);
-    circumballs_.store(t, v, q.has_centre, q.centre.data(), q.R);
     bool sliver;
     if (!poor(q, p, sliver)) return;
     Entry e{q.shortest, {v[0], v[1], v[2], v[3]}, t, gen_[t]};
@@ -630,7 +627,6 @@ class Engine {
   std::mt19937_64 rng_;
   detail::Domain domain_;
   DomainView view_;
-  CircumballCache circumballs_;  // (declared before ctx_, which points to it)
   StrategyContext ctx_;
   PoorTetQueue queue_;
   std::deque<Split> segments_, facets_;

@@ -206,8 +206,7 @@ class PlacementBuilder {
   // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
   // widest: facets whose region misses the search region even then are dropped here).
   PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
-                   const CircumballCache* cache = nullptr);
+                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap);
   // The problem for this sigma_bar, at most sigma_cap (empty when the tet has no picking
   // region, or no snow globe and the torus fallback is off). Copies the gathered base and
   // adds the facets' forbidden regions (or, for Angle, their weighted planes).
@@ -350,7 +349,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     // (Every sigma it asks for is sigma_bar or less: relaxations halve it, and 0 stands
     // for sigma_bar.)
     const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
-                                   sigma_bar, ctx.circumballs);
+                                   sigma_bar);
     const solver::SolverOptions options = placement_solver_options();
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
@@ -432,8 +431,7 @@ solver::SolverOptions placement_solver_options() {
 }
 
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
-                                   const CircumballCache* cache)
+                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap)
     : params_(params), objective_(objective), sigma_cap_(sigma_cap) {
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
@@ -470,7 +468,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       b.valid = false;
       b.member = false;
       b.in_domain = -1;
-      if (!mesh.is_ghost(u) && !(cache && cache->find(mesh, u, b.valid, b.c, b.r))) {
+      if (!mesh.is_ghost(u)) {
         const VertexId* v = mesh.vertices(u);
         b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
         if (b.valid) b.r = dist(b.c, mesh.point(v[0]));

@@ -5,14 +5,12 @@
 // from there — rejected for leaving the domain or encroaching the boundary, or
 // inserted — is the engine's business, identical for all.
 
-#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <optional>
 #include <random>
-#include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/refine/quality.hpp>
@@ -49,52 +47,12 @@ class BoundaryView {
   virtual void facet_plane(int f, std::array<double, 3>& n, double& d) const = 0;
 };
 
-// Circumballs of the mesh's tets, kept by the engine as it examines each new tet, so
-// that strategies gathering a neighbourhood (the snow globe's members) do not compute
-// them again. An entry is tied to the vertices it was stored with: a slot the mesh
-// reuses for another tet reads as absent, never as the old tet's ball. O(1).
-class CircumballCache {
- public:
-  // t's circumcentre and radius, as refine::circumcenter and the distance to v[0] give
-  // them (has_centre false: circumcenter found none).
-  void store(core::TetId t, const core::VertexId* v, bool has_centre, const double* centre, double radius) {
-    if (t >= entries_.size()) entries_.resize(std::max<std::size_t>(2 * entries_.size(), t + 1));
-    Entry& e = entries_[t];
-    e.v = {v[0], v[1], v[2], v[3]};
-    e.has_centre = has_centre;
-    e.c = {centre[0], centre[1], centre[2]};
-    e.r = radius;
-  }
-  // Whether tet t (of mesh) has an entry for its current vertices; if so, has_centre,
-  // centre and radius are set from it.
-  bool find(const core::Delaunay& mesh, core::TetId t, bool& has_centre, double* centre, double& radius) const {
-    if (t >= entries_.size()) return false;
-    const Entry& e = entries_[t];
-    const core::VertexId* v = mesh.vertices(t);
-    if (e.v[0] != v[0] || e.v[1] != v[1] || e.v[2] != v[2] || e.v[3] != v[3]) return false;
-    has_centre = e.has_centre;
-    for (int k = 0; k < 3; ++k) centre[k] = e.c[static_cast<std::size_t>(k)];
-    radius = e.r;
-    return true;
-  }
-
- private:
-  struct Entry {
-    std::array<core::VertexId, 4> v{core::kNone, core::kNone, core::kNone, core::kNone};
-    bool has_centre = false;
-    std::array<double, 3> c{};
-    double r = 0;
-  };
-  std::vector<Entry> entries_;
-};
-
 struct StrategyContext {
   const core::Delaunay& mesh;
   const RefineParams& params;
   RefineStats& stats;
   std::mt19937_64& rng;
   const BoundaryView* boundary = nullptr;
-  const CircumballCache* circumballs = nullptr;  // may be absent
 };
 
 struct Placement {
