@@ -16,6 +16,31 @@ V3 cross(const V3& u, const V3& v) {
 }
 double dot(const V3& u, const V3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
 double norm(const V3& u) { return std::sqrt(dot(u, u)); }
+
+// The dihedral angle at edge e (kTetEdges order) is atan2(y[e], x[e]), y >= 0: between
+// the faces opposite k and l, with the faces' area vectors n (all outward or all
+// inward: each face taken in the order that makes it, with its opposite vertex first,
+// an even permutation of the tet), |n_k x n_l| = 6 |V| |e| and
+// n_k . n_l = -|n_k| |n_l| cos(angle) -- four cross products. det: 6 V; l2: the squared
+// edge lengths. Returns the sum of the faces' areas.
+double dihedral_terms(const double* const p[4], double det, const double l2[6], double y[6], double x[6]) {
+  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  V3 n[4];
+  double area = 0;
+  for (int f = 0; f < 4; ++f) {
+    n[f] = cross(sub(p[kFace[f][1]], p[kFace[f][0]]), sub(p[kFace[f][2]], p[kFace[f][0]]));
+    area += 0.5 * norm(n[f]);
+  }
+  for (int e = 0; e < 6; ++e) {
+    const int i = kTetEdges[e][0], j = kTetEdges[e][1];
+    int others[2], m = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != i && k != j) others[m++] = k;
+    y[e] = std::fabs(det) * std::sqrt(l2[e]);
+    x[e] = -dot(n[others[0]], n[others[1]]);
+  }
+  return area;
+}
 }  // namespace
 
 bool circumcenter(const double* a, const double* b, const double* c, const double* d, double centre[3]) {
@@ -78,30 +103,33 @@ TetQuality tet_quality(const double* a, const double* b, const double* c, const 
   q.sigma = q.shortest_edge > 0 ? std::fabs(q.volume) / (q.shortest_edge * l2[emin]) : 0.0;
   q.sigma_normalized = q.sigma / kRegularSigma;
 
-  // Dihedral angle at edge (i, j) between the faces opposite k and l: with the faces'
-  // area vectors n (all outward or all inward: each face taken in the order that makes
-  // it, with its opposite vertex first, an even permutation of the tet),
-  // |n_k x n_l| = 6 |V| |ij| and n_k . n_l = -|n_k| |n_l| cos(angle), so atan2 of the two
-  // (accurate near 0 and pi, where acos is not) from four cross products.
-  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
-  V3 n[4];
-  double area = 0;
-  for (int f = 0; f < 4; ++f) {
-    n[f] = cross(sub(p[kFace[f][1]], p[kFace[f][0]]), sub(p[kFace[f][2]], p[kFace[f][0]]));
-    area += 0.5 * norm(n[f]);
-  }
-  for (int e = 0; e < 6; ++e) {
-    const int i = kTetEdges[e][0], j = kTetEdges[e][1];
-    int others[2], m = 0;
-    for (int k = 0; k < 4; ++k)
-      if (k != i && k != j) others[m++] = k;
-    q.dihedral[e] = std::atan2(std::fabs(det) * std::sqrt(l2[e]), -dot(n[others[0]], n[others[1]]));
-  }
+  // atan2 is accurate near 0 and pi, where acos is not.
+  double y[6], x[6];
+  const double area = dihedral_terms(p, det, l2, y, x);
+  for (int e = 0; e < 6; ++e) q.dihedral[e] = std::atan2(y[e], x[e]);
   q.min_dihedral = *std::min_element(q.dihedral.begin(), q.dihedral.end());
   q.max_dihedral = *std::max_element(q.dihedral.begin(), q.dihedral.end());
   const double inradius = area > 0 ? 3.0 * std::fabs(q.volume) / area : 0.0;
   q.aspect_ratio = inradius > 0 ? q.circumradius / (3.0 * inradius) : inf;
   return q;
+}
+
+bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double angle) {
+  const double* p[4] = {a, b, c, d};
+  double l2[6];
+  for (int e = 0; e < 6; ++e) {
+    const V3 u = sub(p[kTetEdges[e][1]], p[kTetEdges[e][0]]);
+    l2[e] = dot(u, u);
+  }
+  const double det = dot(sub(b, a), cross(sub(c, a), sub(d, a)));
+  double y[6], x[6];
+  dihedral_terms(p, det, l2, y, x);
+  // atan2(y, x) < angle, for y >= 0 and angle in (0, pi): (x, y) turns clockwise from
+  // the direction (cos angle, sin angle).
+  const double ca = std::cos(angle), sa = std::sin(angle);
+  for (int e = 0; e < 6; ++e)
+    if (y[e] * ca < x[e] * sa) return true;
+  return false;
 }
 
 }  // namespace snowglobe::refine

@@ -260,7 +260,7 @@ class Engine {
       sliver = true;
       return true;
     }
-    if (s_.removes_slivers() && min_dihedral_ > 0 && tet_quality(p[0], p[1], p[2], p[3]).min_dihedral < min_dihedral_) {
+    if (s_.removes_slivers() && min_dihedral_ > 0 && has_dihedral_below(p[0], p[1], p[2], p[3], min_dihedral_)) {
       sliver = true;
       return true;
     }
@@ -671,7 +671,12 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
     fq.min_sigma_normalized = std::min(fq.min_sigma_normalized, q.sigma_normalized);
     if (q.rho >= params.rho_bar) ++fq.poor_rho;
     if (params.sigma_bar > 0 && q.sigma < params.sigma_bar) ++fq.slivers;
-    if (q.min_dihedral * kDeg < params.min_dihedral_deg) ++fq.small_dihedral;
+    // (The engine's own test, so that a tet it kept within rounding of the bound is not
+    // reported as below it.)
+    if (params.min_dihedral_deg > 0 &&
+        has_dihedral_below(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]),
+                           params.min_dihedral_deg * (3.14159265358979323846 / 180.0)))
+      ++fq.small_dihedral;
     for (double d : q.dihedral) add(fq.dihedral_deg, d * kDeg);
     add(fq.rho, q.rho);
     add(fq.sigma_normalized, q.sigma_normalized);

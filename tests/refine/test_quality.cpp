@@ -95,3 +95,59 @@ TEST(Quality, CircumcentreMatchesExactRationalOne) {
     }
   }
 }
+
+namespace {
+// The dihedral angle at edge (i, j) the textbook way, in long double: the angle between
+// the components of k - i and l - i orthogonal to the edge.
+long double textbook_dihedral(const double* const p[4], int i, int j) {
+  int o[2], m = 0;
+  for (int k = 0; k < 4; ++k)
+    if (k != i && k != j) o[m++] = k;
+  long double e[3], u[3], w[3];
+  for (int c = 0; c < 3; ++c) {
+    e[c] = static_cast<long double>(p[j][c]) - p[i][c];
+    u[c] = static_cast<long double>(p[o[0]][c]) - p[i][c];
+    w[c] = static_cast<long double>(p[o[1]][c]) - p[i][c];
+  }
+  const long double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  const long double ue = (u[0] * e[0] + u[1] * e[1] + u[2] * e[2]) / ee, we = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
+  long double uu = 0, ww = 0, uw = 0;
+  for (int c = 0; c < 3; ++c) {
+    const long double a = u[c] - ue * e[c], b = w[c] - we * e[c];
+    uu += a * a, ww += b * b, uw += a * b;
+  }
+  return std::acos(std::clamp(uw / std::sqrt(uu * ww), -1.0L, 1.0L));
+}
+}  // namespace
+
+// tet_quality's dihedral angles (from face area vectors) against the textbook formula,
+// and has_dihedral_below against them, on random tets with random thresholds.
+TEST(Quality, DihedralAnglesAndTheirThresholdTest) {
+  st::Rng rng(st::test_seed(77));
+  const double a[3] = {1, 1, 1}, b[3] = {1, -1, -1}, c[3] = {-1, 1, -1}, d[3] = {-1, -1, 1};
+  const double regular = std::acos(1.0 / 3.0);
+  for (const bool flip : {false, true}) {
+    const double* q[4] = {a, flip ? c : b, flip ? b : c, d};
+    EXPECT_TRUE(sr::has_dihedral_below(q[0], q[1], q[2], q[3], regular + 1e-9));
+    EXPECT_FALSE(sr::has_dihedral_below(q[0], q[1], q[2], q[3], regular - 1e-9));
+  }
+  const long n = st::scaled(20000);
+  long compared = 0;
+  for (long it = 0; it < n; ++it) {
+    double pts[4][3];
+    for (auto& p : pts)
+      for (double& x : p) x = rng.uniform(-1, 1);
+    const double* p[4] = {pts[0], pts[1], pts[2], pts[3]};
+    const sr::TetQuality tq = sr::tet_quality(p[0], p[1], p[2], p[3]);
+    for (int e = 0; e < 6; ++e) {
+      const long double ref = textbook_dihedral(p, sr::kTetEdges[e][0], sr::kTetEdges[e][1]);
+      ASSERT_NEAR(tq.dihedral[static_cast<std::size_t>(e)], static_cast<double>(ref), 1e-9) << "tet " << it << " edge " << e;
+    }
+    const double angle = rng.uniform(0.01, 3.1);
+    if (std::fabs(tq.min_dihedral - angle) < 1e-9) continue;
+    ++compared;
+    EXPECT_EQ(sr::has_dihedral_below(p[0], p[1], p[2], p[3], angle), tq.min_dihedral < angle)
+        << "tet " << it << ", threshold " << angle << " rad, min dihedral " << tq.min_dihedral;
+  }
+  EXPECT_GT(compared, n / 2);
+}

@@ -33,6 +33,11 @@ inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, 
 // All measures of the tet (a, b, c, d). O(1).
 TetQuality tet_quality(const double* a, const double* b, const double* c, const double* d);
 
+// Whether a dihedral angle of the tet is below angle (radians, in (0, pi)): the angles
+// tet_quality measures, compared without inverse trigonometry (a few times cheaper;
+// within rounding of the threshold the two may disagree). O(1).
+bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double angle);
+
 // The circumcentre, approximately (relative to a, for accuracy); for nearly flat tets,
 // where the double determinant is mostly rounding error, computed in exact rationals
 // and rounded once. Returns false, leaving centre untouched, when the tet is exactly flat
