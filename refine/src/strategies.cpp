@@ -502,9 +502,22 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> faces;
   site.reserve(4 * members.size());
   faces.reserve(4 * members.size());
+  // Each vertex once (stamped by placement), then sorted: sorting the members' four
+  // vertices each, repeats and all, was 1.7% of a refinement's time.
+  thread_local std::vector<std::uint32_t> seen_at;
+  thread_local std::uint32_t stamp = 0;
+  if (seen_at.size() < mesh.vertex_capacity()) seen_at.resize(mesh.vertex_capacity(), 0);
+  if (++stamp == 0) {  // wrapped: forget every stamp
+    std::fill(seen_at.begin(), seen_at.end(), 0u);
+    stamp = 1;
+  }
   for (TetId c : members) {
     const VertexId* v = mesh.vertices(c);
-    site.insert(site.end(), v, v + 4);
+    for (int i = 0; i < 4; ++i)
+      if (seen_at[v[i]] != stamp) {
+        seen_at[v[i]] = stamp;
+        site.push_back(v[i]);
+      }
     for (int f = 0; f < 4; ++f) {
       const TetId u = core::tet_of(mesh.neighbors(c)[f]);
       if (u < c && circumball(u).member) continue;  // u's copy of the face
@@ -514,7 +527,6 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     }
   }
   std::sort(site.begin(), site.end());
-  site.erase(std::unique(site.begin(), site.end()), site.end());
   // A face becomes a face of x's star only when x conflicts with exactly one of its two
   // tets. It cannot for any x of the search region when both circumballs contain the
   // picking ball, or when neither meets the region (a ghost tet never conflicts with a
