@@ -450,16 +450,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       return out - in_;
     }
     if (q.kind == 2) return torus_box_sign(j, lo, hi);
-    // n.x - d: the extreme corners per axis; error <= 4u (sum |n_k x_k| + |d|).
-    double mn = -q.a, mx = -q.a, mag = q.b;
-    for (int k = 0; k < 3; ++k) {
-      const double a = q.v[k] * lo[k], b = q.v[k] * hi[k];
-      mn += std::min(a, b);
-      mx += std::max(a, b);
-      mag += std::max(std::fabs(a), std::fabs(b));
-    }
-    const double err = mag * kRel + kAbs;
-    return static_cast<int>(mn - err > 0) - static_cast<int>(mx + err < 0);
+    return halfspace_box_sign(q.v, q.a, q.b, lo, hi);
   };
   // The region as a conjunction (the root's children when it is an And, else the root):
   // a conjunct certainly satisfied on a box is for all its sub-boxes, and its surfaces

@@ -164,6 +164,22 @@ Inputs<T> make_inputs(const Problem& pr) {
 // distance 1 from the origin, enclosures a thousand to a million times narrower.
 // Fills `in` (whatever it held: every entry a solve reads is overwritten, and its
 // vectors keep their capacity, so storage reused between solves costs no allocation).
+// The sign of n.x - d over the box [lo, hi] (a point when lo == hi) in plain doubles:
+// the extreme corners per axis, whose rounding error is below 4u of the sum of the
+// terms' magnitudes, against a relative margin of 1e-15 (> 8u) and an absolute one for
+// underflow; 0 when the margin cannot tell. abs_d = |d| (branch and bound keeps it).
+SNOWGLOBE_HOT_INLINE int halfspace_box_sign(const double* n, double d, double abs_d, const double* lo, const double* hi) {
+  double mn = -d, mx = -d, mag = abs_d;
+  for (int k = 0; k < 3; ++k) {
+    const double a = n[k] * lo[k], b = n[k] * hi[k];
+    mn += std::min(a, b);
+    mx += std::max(a, b);
+    mag += std::max(std::fabs(a), std::fabs(b));
+  }
+  const double err = mag * 1e-15 + 1e-300;
+  return static_cast<int>(mn - err > 0) - static_cast<int>(mx + err < 0);
+}
+
 inline void shifted_inputs(Inputs<DI>& in, const Problem& pr, const Vec3& o) {
   in.planes = !pr.weighted_planes().empty();
   const std::size_t n = in.planes ? pr.weighted_planes().size() : pr.sites().size(), np = pr.primitives().size();
@@ -1130,8 +1146,8 @@ class Enumerator {
   // The sign of primitive j's g over the world box [lo, hi] (a point when lo == hi), in
   // plain doubles with relative margins (Unknown when they cannot tell): a ball by the
   // range of |x - c|² (three rounded squares of rounded differences, whose signs are
-  // exact: relative error below 6u) against r² (one rounding), a halfspace by the
-  // extreme corners (error below 4u of the sum of magnitudes), a torus by intervals.
+  // exact: relative error below 6u) against r² (one rounding), a halfspace by
+  // halfspace_box_sign, a torus by intervals.
   // A few times cheaper than interval_sign's outward rounding of every operation; the
   // answer's rounding asks it for every primitive.
   Sgn box_sign(std::size_t j, const double* lo, const double* hi) const {
@@ -1154,17 +1170,8 @@ class Enumerator {
       if (mx * (1 + kRel) + kAbs < r2 * (1 - kRel) - kAbs) return Sgn::Neg;
       return Sgn::Unknown;
     }
-    double mn = -q.s, mx = -q.s, mag = std::fabs(q.s);
-    for (int k = 0; k < 3; ++k) {
-      const double a = q.v[k] * lo[k], b = q.v[k] * hi[k];
-      mn += std::min(a, b);
-      mx += std::max(a, b);
-      mag += std::max(std::fabs(a), std::fabs(b));
-    }
-    const double err = mag * kRel + kAbs;
-    if (mn - err > 0) return Sgn::Pos;
-    if (mx + err < 0) return Sgn::Neg;
-    return Sgn::Unknown;
+    const int side = halfspace_box_sign(q.v.data(), q.s, std::fabs(q.s), lo, hi);
+    return side > 0 ? Sgn::Pos : (side < 0 ? Sgn::Neg : Sgn::Unknown);
   }
   // Whether the double point x lies in closure(S): intervals first, exact for the
   // primitives they cannot decide.
