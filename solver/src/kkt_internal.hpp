@@ -156,14 +156,6 @@ Inputs<T> make_inputs(const Problem& pr) {
   return in;
 }
 
-// The double-interval inputs in a frame centred at o (x_local = x - o), enclosed
-// outward. Every quantity the filter decides is invariant under the shift, and the
-// region's bounding ball centred at o puts its coordinates at the scale of the ball:
-// the sums and differences of the systems then lose precision relative to the ball's
-// radius instead of to the coordinates' magnitude -- for a globe of radius 1e-3 at
-// distance 1 from the origin, enclosures a thousand to a million times narrower.
-// Fills `in` (whatever it held: every entry a solve reads is overwritten, and its
-// vectors keep their capacity, so storage reused between solves costs no allocation).
 // The sign of n.x - d over the box [lo, hi] (a point when lo == hi) in plain doubles:
 // the extreme corners per axis, whose rounding error is below 4u of the sum of the
 // terms' magnitudes, against a relative margin of 1e-15 (> 8u) and an absolute one for
@@ -180,6 +172,14 @@ SNOWGLOBE_HOT_INLINE int halfspace_box_sign(const double* n, double d, double ab
   return static_cast<int>(mn - err > 0) - static_cast<int>(mx + err < 0);
 }
 
+// The double-interval inputs in a frame centred at o (x_local = x - o), enclosed
+// outward. Every quantity the filter decides is invariant under the shift, and the
+// region's bounding ball centred at o puts its coordinates at the scale of the ball:
+// the sums and differences of the systems then lose precision relative to the ball's
+// radius instead of to the coordinates' magnitude -- for a globe of radius 1e-3 at
+// distance 1 from the origin, enclosures a thousand to a million times narrower.
+// Fills `in` (whatever it held: every entry a solve reads is overwritten, and its
+// vectors keep their capacity, so storage reused between solves costs no allocation).
 inline void shifted_inputs(Inputs<DI>& in, const Problem& pr, const Vec3& o) {
   in.planes = !pr.weighted_planes().empty();
   const std::size_t n = in.planes ? pr.weighted_planes().size() : pr.sites().size(), np = pr.primitives().size();
