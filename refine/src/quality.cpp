@@ -115,6 +115,11 @@ TetQuality tet_quality(const double* a, const double* b, const double* c, const 
 }
 
 bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double angle) {
+  return has_dihedral_below(a, b, c, d, std::cos(angle), std::sin(angle));
+}
+
+bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double cos_angle,
+                        double sin_angle) {
   const double* p[4] = {a, b, c, d};
   double l2[6];
   for (int e = 0; e < 6; ++e) {
@@ -126,9 +131,8 @@ bool has_dihedral_below(const double* a, const double* b, const double* c, const
   dihedral_terms(p, det, l2, y, x);
   // atan2(y, x) < angle, for y >= 0 and angle in (0, pi): (x, y) turns clockwise from
   // the direction (cos angle, sin angle).
-  const double ca = std::cos(angle), sa = std::sin(angle);
   for (int e = 0; e < 6; ++e)
-    if (y[e] * ca < x[e] * sa) return true;
+    if (y[e] * cos_angle < x[e] * sin_angle) return true;
   return false;
 }
 

@@ -260,7 +260,7 @@ class Engine {
       sliver = true;
       return true;
     }
-    if (s_.removes_slivers() && min_dihedral_ > 0 && has_dihedral_below(p[0], p[1], p[2], p[3], min_dihedral_)) {
+    if (s_.removes_slivers() && min_dihedral_ > 0 && has_dihedral_below(p[0], p[1], p[2], p[3], cos_min_dihedral_, sin_min_dihedral_)) {
       sliver = true;
       return true;
     }
@@ -639,6 +639,7 @@ class Engine {
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
   const double min_dihedral_ = p_.min_dihedral_deg * (3.14159265358979323846 / 180.0);
+  const double cos_min_dihedral_ = std::cos(min_dihedral_), sin_min_dihedral_ = std::sin(min_dihedral_);
 };
 
 Histogram make_hist(double lo, double width, std::size_t bins) { return {lo, width, std::vector<std::uint64_t>(bins, 0)}; }
@@ -659,6 +660,8 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
   fq.sigma_normalized = make_hist(0, 0.1, 30);
   fq.min_dihedral_deg = 180, fq.min_sigma = kInf, fq.min_sigma_normalized = kInf;
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  const double bound = params.min_dihedral_deg * (3.14159265358979323846 / 180.0);  // the engine's min_dihedral_, to the bit
+  const double cos_bound = std::cos(bound), sin_bound = std::sin(bound);
   mesh.for_each_finite_tet([&](TetId t) {
     if (std::binary_search(skip.begin(), skip.end(), t)) return;
     const VertexId* v = mesh.vertices(t);
@@ -674,8 +677,7 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
     // (The engine's own test, so that a tet it kept within rounding of the bound is not
     // reported as below it.)
     if (params.min_dihedral_deg > 0 &&
-        has_dihedral_below(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]),
-                           params.min_dihedral_deg * (3.14159265358979323846 / 180.0)))
+        has_dihedral_below(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cos_bound, sin_bound))
       ++fq.small_dihedral;
     for (double d : q.dihedral) add(fq.dihedral_deg, d * kDeg);
     add(fq.rho, q.rho);

@@ -37,6 +37,10 @@ TetQuality tet_quality(const double* a, const double* b, const double* c, const 
 // tet_quality measures, compared without inverse trigonometry (a few times cheaper;
 // within rounding of the threshold the two may disagree). O(1).
 bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double angle);
+// The same with the angle given by its cosine and sine (callers testing many tets
+// against one bound compute them once).
+bool has_dihedral_below(const double* a, const double* b, const double* c, const double* d, double cos_angle,
+                        double sin_angle);
 
 // The circumcentre, approximately (relative to a, for accuracy); for nearly flat tets,
 // where the double determinant is mostly rounding error, computed in exact rationals
