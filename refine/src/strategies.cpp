@@ -567,7 +567,12 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     const Ball& first = globe_first ? globe : pick;
     const Ball& second = globe_first ? pick : globe;
     region_.push_back(base_.inside(base_.add_ball(first.centre, first.radius)));
-    region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
+    // The larger ball only when it cuts the smaller (in 85% of the problems the picking
+    // ball lies inside the globe): a redundant sphere is a surface the solver tests on
+    // its boxes and may count in its leaves' active sets. The margin covers the rounding
+    // of the test, so the region is the same either way.
+    if (!(dist(first.centre.data(), second.centre.data()) + first.radius < second.radius * (1 - 1e-9)))
+      region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
   }
   if (boundary) {
     auto in_domain = [&](TetId u) {

@@ -511,6 +511,64 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   EXPECT_GT(r.stats.optimizer_failed, 0u);
 }
 
+namespace {
+// Wraps the snow-globe strategy: for every poor tet with a snow globe, the placement
+// problem without forbidden regions and boundary is exactly snow globe ∩ picking ball,
+// checked on random points against the two balls built independently from the tet --
+// whether the problem states both balls or only the smaller one, which lies inside the
+// other (the solver then never tests a redundant sphere).
+class RegionChecking final : public sr::SteinerStrategy {
+ public:
+  explicit RegionChecking(std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), rng_(seed) {}
+  const char* name() const noexcept override { return "region-checking"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const auto pick = sr::picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
+    const auto globe = sr::snow_globe(t.p.data(), sr::smallest_facet(t.p.data()), ctx.params.rho_bar);
+    const auto pp = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false);
+    if (pick && globe && pp && !pp->torus) {
+      ++problems;
+      std::size_t balls = 0;
+      for (const ss::Primitive& q : pp->problem.primitives()) balls += q.kind == ss::Primitive::Kind::Ball;
+      one_ball += balls == 1;
+      auto rel = [](const double* y, const sr::Ball& b) {  // signed distance to the sphere, relative to the radius
+        return (std::sqrt(sq(y[0] - b.centre[0]) + sq(y[1] - b.centre[1]) + sq(y[2] - b.centre[2])) - b.radius) / b.radius;
+      };
+      for (int i = 0; i < 200; ++i) {
+        ss::Vec3 y;
+        for (int k = 0; k < 3; ++k) y[k] = pick->centre[k] + 1.2 * pick->radius * rng_.uniform(-1, 1);
+        const double a = rel(y.data(), *pick), b = rel(y.data(), *globe);
+        if (std::fabs(a) < 1e-9 || std::fabs(b) < 1e-9) continue;  // on a sphere: rounding decides
+        const bool expected = a < 0 && b < 0;
+        if (pp->problem.contains_point(y) != expected) ++wrong;
+      }
+    }
+    return inner_->place(ctx, t);
+  }
+  int problems = 0, one_ball = 0, wrong = 0;
+
+ private:
+  static double sq(double x) { return x * x; }
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+  st::Rng rng_;
+};
+}  // namespace
+
+TEST(Refiner, PlacementRegionIsSnowGlobeAndPickingBall) {
+  const std::uint64_t seed = st::test_seed(25);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(60, seed));
+  RegionChecking strategy(seed);
+  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  ASSERT_FALSE(r.budget_exhausted);
+  std::printf("seed %llu: %d placement problems, %d with the picking ball alone (inside the globe)\n",
+              static_cast<unsigned long long>(seed), strategy.problems, strategy.one_ball);
+  EXPECT_EQ(strategy.wrong, 0) << "sample points the problem's region misjudges";
+  EXPECT_GE(strategy.problems, 20);
+  EXPECT_GE(strategy.one_ball, 5);
+  EXPECT_LT(strategy.one_ball, strategy.problems) << "no problem needed both balls: the test sees only one case";
+}
+
 // The torus placements' small box budget is the only source of approximate answers
 // (a good feasible point, a wider certified enclosure); without the torus fallback
 // every solve is exact.

@@ -83,8 +83,8 @@ solver::SolverOptions placement_solver_options();
 // that tests and experiments can solve it otherwise (brute force) and compare.
 //
 // The search region is the snow globe of t (or, without one and with the torus
-// fallback, the solid spindle torus of t's shortest edge) ∩ the picking region. The
-// sites are the vertices of the tets whose circumballs meet both the picking ball and
+// fallback, the solid spindle torus of t's shortest edge) ∩ the picking region, stated
+// as the smaller of the two balls alone when it lies inside the other. The sites are the vertices of the tets whose circumballs meet both the picking ball and
 // the globe (for the torus: its bounding ball) -- the nearest vertex of any point there
 // is among them. The potential sliver facets are the
 // faces of those tets with rho < rho_bar whose forbidden regions meet the search
