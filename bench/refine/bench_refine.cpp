@@ -2,6 +2,12 @@
 // the same radius-edge bound on the identical points in the same run, and one table.
 //
 //   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only NAME] [--no-tetgen]
+//   bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D]
+//
+// The second form is the vertex-count target of issue 5 (snow globe with distance
+// maximisation at most 0.85x the vertices of circumcentre insertion at the same rho_bar)
+// as a sweep over rho_bar: both strategies on each input at each bound, the ratio of
+// their vertices, and of their interior and boundary Steiner points apart.
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound; a box with a dense cluster (graded). SNOWGLOBE_BENCH_SMOKE=1 shrinks
@@ -152,6 +158,54 @@ bool run_tetgen(const Input& in, double rho, double angle, bool optimise, Row& r
   return true;
 }
 
+// Interior Steiner points and boundary splits. Every strategy splits the boundary by
+// the same encroachment rules, but how many splits it forces depends on where it puts
+// its interior points.
+std::pair<std::uint64_t, std::uint64_t> steiner_split(const sr::RefineStats& st) {
+  const std::uint64_t boundary =
+      st.by_branch[static_cast<int>(sr::Branch::SegmentSplit)] + st.by_branch[static_cast<int>(sr::Branch::FacetSplit)];
+  return {st.steiner - boundary, boundary};
+}
+
+// The --vertex-ratio table; the number of rows that miss a bound (or exhaust the budget).
+int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, double delta, bool smoke) {
+  std::printf("Vertex counts, snow globe (distance) against circumcentre insertion; target: ratio <= 0.85\n\n");
+  std::printf("| input | rho_bar | circumcenter vertices | snowglobe vertices | ratio | interior Steiner (sg / cc) | "
+              "boundary splits (sg / cc) | snowglobe seconds | 0.85x |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  int failures = 0;
+  for (const Input& in : inputs(smoke))
+    for (double rho : rhos) {
+      sr::RefineResult r[2];
+      double seconds = 0;
+      for (int k = 0; k < 2; ++k) {
+        sc::Delaunay dt;
+        dt.insert_range(in.xyz);
+        sr::RefineParams p;
+        p.strategy = k == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
+        p.rho_bar = rho;
+        p.sigma_bar = sigma;
+        p.max_volume = in.max_volume;
+        p.gamma = gamma;
+        p.delta = delta;
+        r[k] = sr::refine(dt, p);
+        if (k == 1) seconds = r[k].stats.seconds;
+        if (r[k].quality.poor_rho || r[k].budget_exhausted) ++failures;
+      }
+      const auto [ci, cb] = steiner_split(r[0].stats);
+      const auto [si, sb] = steiner_split(r[1].stats);
+      auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+      const double v = ratio(static_cast<double>(r[1].quality.vertices), static_cast<double>(r[0].quality.vertices));
+      std::printf("| %s | %g | %zu | %zu | %.3f | %llu / %llu = %.2f | %llu / %llu = %.2f | %.3f | %s |\n", in.name.c_str(), rho,
+                  r[0].quality.vertices, r[1].quality.vertices, v, static_cast<unsigned long long>(si),
+                  static_cast<unsigned long long>(ci), ratio(static_cast<double>(si), static_cast<double>(ci)),
+                  static_cast<unsigned long long>(sb), static_cast<unsigned long long>(cb),
+                  ratio(static_cast<double>(sb), static_cast<double>(cb)), seconds, v <= 0.85 ? "met" : "not met");
+      std::fflush(stdout);
+    }
+  return failures;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -160,6 +214,7 @@ int main(int argc, char** argv) {
   double rho = 1.4, sigma = 0.02, angle = 10, gamma = defaults.gamma, delta = defaults.delta;
   std::string only;
   bool tetgen = true;
+  std::vector<double> ratio_rhos;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rho" && i + 1 < argc) rho = std::atof(argv[++i]);
@@ -169,12 +224,23 @@ int main(int argc, char** argv) {
     else if (a == "--gamma" && i + 1 < argc) gamma = std::atof(argv[++i]);
     else if (a == "--delta" && i + 1 < argc) delta = std::atof(argv[++i]);
     else if (a == "--no-tetgen") tetgen = false;
+    else if (a == "--vertex-ratio" && i + 1 < argc) {
+      std::stringstream list(argv[++i]);
+      for (std::string item; std::getline(list, item, ',');) ratio_rhos.push_back(std::atof(item.c_str()));
+    }
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
-      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--no-tetgen]\n");
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--no-tetgen]\n"
+                           "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D]\n");
       return 2;
     }
   }
+  for (double r : ratio_rhos)
+    if (!(r > 0.62)) {  // sqrt(6)/4 ~ 0.612: no tet meets a smaller bound
+      std::fprintf(stderr, "bench_refine: --vertex-ratio: bad rho_bar %g\n", r);
+      return 2;
+    }
+  if (!ratio_rhos.empty()) return vertex_ratio(ratio_rhos, sigma, gamma, delta, smoke) ? 1 : 0;
   std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows), picking region min(R - %g l, %g R)%s\n\n", rho,
               sigma, angle, gamma, delta, smoke ? " (smoke inputs)" : "");
   std::printf("| input | method | seconds | vertices | tets | min dihedral | max dihedral | max rho | min sigma | notes |\n");
@@ -214,13 +280,11 @@ int main(int argc, char** argv) {
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
       char note[200];
       const bool missed = r.quality.poor_rho || r.quality.small_dihedral;
-      // Where the Steiner points went: the boundary's splits follow the same rules for
-      // every strategy (encroachment), so the strategies differ mostly in the interior.
-      const std::uint64_t on_boundary = r.stats.by_branch[static_cast<int>(sr::Branch::SegmentSplit)] +
-                                        r.stats.by_branch[static_cast<int>(sr::Branch::FacetSplit)];
+      // Where the Steiner points went: interior points and boundary splits.
+      const auto [interior, on_boundary] = steiner_split(r.stats);
       std::snprintf(note, sizeof note, "%.0f Steiner/s, %llu interior + %llu boundary%s%s",
                     static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
-                    static_cast<unsigned long long>(r.stats.steiner - on_boundary), static_cast<unsigned long long>(on_boundary),
+                    static_cast<unsigned long long>(interior), static_cast<unsigned long long>(on_boundary),
                     missed ? ", bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
       row.note = note;
       if (missed || r.budget_exhausted) ++failures;
