@@ -252,6 +252,10 @@ int run_mesh(const std::vector<std::string>& args) {
               static_cast<unsigned long long>(st.rejected_outside), static_cast<unsigned long long>(st.rejected_encroaching),
               static_cast<unsigned long long>(st.boundary_splits_refused),
               static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
+  if (st.protected_vertices)
+    std::printf("small angles %llu acute input vertices protected, %llu Steiner points refused inside their balls "
+                "(quality is not refined next to them)\n",
+                static_cast<unsigned long long>(st.protected_vertices), static_cast<unsigned long long>(st.protected_refusals));
   if (st.solves)
     std::printf("snow globe  %llu built, %llu absent, %llu torus fallbacks, %llu empty picking regions, %llu sigma relaxations, %llu optimizer failures (%llu problems empty without solving); "
                 "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated (then %llu signs decided in MPFR, %llu exactly), %llu approximate, %.3f s\n",

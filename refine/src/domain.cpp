@@ -1,6 +1,7 @@
 #include "domain.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include <snowglobe/predicates/orient.hpp>
@@ -85,6 +86,110 @@ void Domain::init(const core::Delaunay& mesh) {
       segment_facets_.push_back({facet_of[i], facet_of[j]});
     }
   }
+  protect_acute_vertices(mesh);
+}
+
+namespace {
+using Centre = std::array<double, 3>;
+double dist2(const double* p, const double* q) {
+  const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+  return dx * dx + dy * dy + dz * dz;
+}
+// An implicit k-d tree over items[lo, hi): the median by coordinate depth % 3 at the
+// middle, the halves on either side.
+template <class T>
+void build_kd(std::vector<T>& items, std::size_t lo, std::size_t hi, int depth) {
+  if (hi - lo <= 1) return;
+  const std::size_t mid = lo + (hi - lo) / 2;
+  const auto axis = static_cast<std::size_t>(depth % 3);
+  std::nth_element(items.begin() + static_cast<std::ptrdiff_t>(lo), items.begin() + static_cast<std::ptrdiff_t>(mid),
+                   items.begin() + static_cast<std::ptrdiff_t>(hi), [&](const T& a, const T& b) { return a.c[axis] < b.c[axis]; });
+  build_kd(items, lo, mid, depth + 1);
+  build_kd(items, mid + 1, hi, depth + 1);
+}
+template <class T>
+void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int depth, const double* x, double& best,
+                std::size_t& at) {
+  if (lo >= hi) return;
+  const std::size_t mid = lo + (hi - lo) / 2;
+  const double d = dist2(x, items[mid].c.data());
+  if (d < best) best = d, at = mid;
+  const auto axis = static_cast<std::size_t>(depth % 3);
+  const double diff = x[axis] - items[mid].c[axis];
+  if (diff < 0) {
+    nearest_kd(items, lo, mid, depth + 1, x, best, at);
+    if (diff * diff < best) nearest_kd(items, mid + 1, hi, depth + 1, x, best, at);
+  } else {
+    nearest_kd(items, mid + 1, hi, depth + 1, x, best, at);
+    if (diff * diff < best) nearest_kd(items, lo, mid, depth + 1, x, best, at);
+  }
+}
+}  // namespace
+
+void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
+  // The input segments out of each vertex, as unit directions.
+  std::unordered_map<VertexId, std::vector<Centre>> out;
+  for (const auto& [k, s] : subsegments_) {
+    const auto a = static_cast<VertexId>(k >> 32), b = static_cast<VertexId>(k & 0xFFFFFFFFu);
+    const double *pa = mesh.point(a), *pb = mesh.point(b);
+    const double len = std::sqrt(dist2(pa, pb));
+    const Centre u = {(pb[0] - pa[0]) / len, (pb[1] - pa[1]) / len, (pb[2] - pa[2]) / len};
+    out[a].push_back(u);
+    out[b].push_back({-u[0], -u[1], -u[2]});
+  }
+  protect_radius_.assign(mesh.vertex_capacity(), 0.0);
+  protected_.clear();
+  std::vector<VertexId> near;
+  for (const auto& [v, dirs] : out) {
+    // (A right angle, rounded, must not count: cos > 1e-9, below 90 - 6e-8 degrees.)
+    bool acute = false;
+    for (std::size_t i = 0; i < dirs.size() && !acute; ++i)
+      for (std::size_t j = 0; j < i && !acute; ++j)
+        acute = dirs[i][0] * dirs[j][0] + dirs[i][1] * dirs[j][1] + dirs[i][2] * dirs[j][2] > 1e-9;
+    if (!acute) continue;
+    // The nearest other vertex is a Delaunay neighbour (every vertex is an input vertex yet).
+    mesh.incident_vertices(v, near);
+    double nn = INFINITY;
+    for (VertexId w : near) nn = std::min(nn, std::sqrt(dist2(mesh.point(v), mesh.point(w))));
+    if (!(nn < INFINITY)) continue;
+    const double r = std::ldexp(1.0, std::ilogb(0.4 * nn));  // the largest power of two <= 0.4 nn
+    protect_radius_[v] = r;
+    const double* p = mesh.point(v);
+    protected_.push_back({{p[0], p[1], p[2]}, r});
+  }
+  // (The map's order is not deterministic, the tree is: sort first.)
+  std::sort(protected_.begin(), protected_.end(), [](const Protected& a, const Protected& b) { return a.c < b.c; });
+  build_kd(protected_, 0, protected_.size(), 0);
+}
+
+bool Domain::in_protected_ball(const double* x) const {
+  if (protected_.empty()) return false;
+  double best = INFINITY;
+  std::size_t at = 0;
+  nearest_kd(protected_, 0, protected_.size(), 0, x, best, at);
+  const double r = protected_[at].r * (1 - 1e-9);
+  return best < r * r;
+}
+
+bool Domain::split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const {
+  const double ra = protect_radius(a), rb = protect_radius(b);
+  if ((ra > 0) == (rb > 0)) {
+    // Neither end protected, or both (an input segment: its midpoint is outside both
+    // balls, each at most 0.4 of its length).
+    for (int k = 0; k < 3; ++k) out[static_cast<std::size_t>(k)] = pa[k] + 0.5 * (pb[k] - pa[k]);
+    return true;
+  }
+  const double* v = ra > 0 ? pa : pb;
+  const double* w = ra > 0 ? pb : pa;
+  const double r = ra > 0 ? ra : rb;
+  const double len = std::sqrt(dist2(v, w));
+  if (len <= r * (1 + 1e-9)) return false;  // the piece inside the ball
+  // The shell nearest the midpoint (within [len / sqrt 8, len / sqrt 2]), never inside
+  // the ball: powers of two in absolute units, so pieces out of v meet on common shells.
+  const double d = std::max(r, std::ldexp(1.0, static_cast<int>(std::lround(std::log2(0.5 * len)))));
+  const double t = d / len;
+  for (int k = 0; k < 3; ++k) out[static_cast<std::size_t>(k)] = v[k] + t * (w[k] - v[k]);
+  return true;
 }
 
 void Domain::add_vertex(VertexId v, Feature f) {

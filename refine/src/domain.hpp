@@ -79,6 +79,28 @@ class Domain {
   }
   // ab (a subsegment of segment s) was split at m.
   void split_subsegment(VertexId a, VertexId b, VertexId m, int s);
+
+  // Small input angles. Midpoint splitting of two segments that meet at an input vertex
+  // at less than 90 degrees never ends: each split point encroaches the other
+  // segment's piece next to the vertex, and the pieces shrink towards it. Such an
+  // "acute" input vertex v gets a protecting ball of radius r_v, the largest power of
+  // two at most 0.4 times its distance to the nearest other input vertex (so that the
+  // balls are disjoint). Segments out of v are split on the concentric shells
+  // |x - v| = 2^i (split_point), where two pieces out of v of the same length never
+  // encroach each other whatever their angle; the piece inside the ball is never split,
+  // and no other Steiner point goes strictly inside a ball. Tets that only points inside
+  // a ball could improve are left as they are (TetGen and Shewchuk's refinement give up
+  // quality next to small input angles the same way).
+  // The protecting radius of v, or 0 (not an acute input vertex).
+  double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
+  std::size_t num_protected() const { return protected_.size(); }
+  // Whether x lies strictly inside a protecting ball (by a relative 1e-9 of its radius,
+  // so that shell points, a rounding error from the sphere, do not). O(log n) expected.
+  bool in_protected_ball(const double* x) const;
+  // The point splitting subsegment ab: its midpoint, or for a piece out of a protected
+  // vertex the shell point nearest to the midpoint (never inside the ball); false when
+  // ab is the piece inside a ball (not to be split).
+  bool split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const;
   std::size_t num_segments() const { return segment_facets_.size(); }
   std::size_t num_subsegments() const { return subsegments_.size(); }
 
@@ -88,6 +110,15 @@ class Domain {
   std::vector<std::array<int, 2>> segment_facets_;
   std::vector<std::array<std::array<double, 3>, 3>> facet_plane_;
   std::unordered_map<std::uint64_t, std::uint32_t> subsegments_;
+  std::vector<double> protect_radius_;  // per vertex (input vertices only), 0: none
+  // The protected vertices' centres and radii as a k-d tree (implicit, median splits):
+  // the balls are disjoint, so only the nearest centre can hold a point.
+  struct Protected {
+    std::array<double, 3> c;
+    double r;
+  };
+  std::vector<Protected> protected_;
+  void protect_acute_vertices(const core::Delaunay& mesh);
 };
 
 }  // namespace snowglobe::refine::detail

@@ -209,6 +209,7 @@ class Engine {
     if (m_.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
     m_.set_debug_checks(p_.debug_checks);
     domain_.init(m_);
+    stats_.protected_vertices = domain_.num_protected();
     gen_.assign(m_.tet_capacity(), 0);
     std::vector<TetId> all;
     m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
@@ -316,6 +317,12 @@ class Engine {
       }
       facets_.push_back({k, true});
       queue_.push(e);
+      return;
+    }
+    if (domain_.in_protected_ball(x)) {
+      // Next to a small input angle: only points there could improve the tet.
+      ++stats_.protected_refusals;
+      ++stats_.unfixable;
       return;
     }
     const core::Location loc = m_.locate(x, v[0]);
@@ -488,7 +495,12 @@ class Engine {
         if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
     });
     if (!enc) return;
-    P3 mid = {a[0] + 0.5 * (b[0] - a[0]), a[1] + 0.5 * (b[1] - a[1]), a[2] + 0.5 * (b[2] - a[2])};
+    P3 mid;
+    if (!domain_.split_point(k[0], k[1], a, b, mid)) {
+      ++stats_.protected_refusals;
+      refuse(k);  // the piece next to an acute vertex (domain.hpp)
+      return;
+    }
     if (!detail::snap_to_line(a, b, mid)) ++stats_.boundary_points_rounded;
     if (mid == P3{a[0], a[1], a[2]} || mid == P3{b[0], b[1], b[2]}) {
       refuse(k);  // a and b are neighbouring doubles
@@ -513,6 +525,11 @@ class Engine {
     }
     const auto& plane = domain_.facet_plane(facet);
     if (!detail::snap_to_plane(plane[0].data(), plane[1].data(), plane[2].data(), cc)) ++stats_.boundary_points_rounded;
+    if (domain_.in_protected_ball(cc.data())) {
+      ++stats_.protected_refusals;
+      refuse(k);
+      return;
+    }
     // Ruppert's rule: a subfacet circumcentre that encroaches a subsegment splits the
     // subsegment instead (and then the subfacet is looked at again).
     const core::Location loc = m_.locate(cc.data(), k[0]);

@@ -569,6 +569,110 @@ TEST(Refiner, PlacementRegionIsSnowGlobeAndPickingBall) {
   EXPECT_LT(strategy.one_ball, strategy.problems) << "no problem needed both balls: the test sees only one case";
 }
 
+namespace {
+// Random points on the unit sphere: their hull has a vertex per point, each with about
+// six hull edges (segments: no four points are coplanar), so nearly every vertex has two
+// segments at less than 90 degrees -- the small input angles where midpoint splitting
+// never ends (the hull of a smooth surface sample is like this).
+std::vector<double> sphere_points(std::size_t n, std::uint64_t seed) {
+  st::Rng rng(seed);
+  std::vector<double> xyz;
+  while (xyz.size() < 3 * n) {
+    const double p[3] = {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    if (len > 1 || len < 0.1) continue;
+    for (double c : p) xyz.push_back(c / len);
+  }
+  return xyz;
+}
+
+struct AcuteVertex {
+  std::array<double, 3> p;
+  double r;
+};
+// The oracle for the engine's protecting balls (domain.hpp), from the hull alone: the
+// vertices with two hull edges at less than 90 degrees, each with the largest power of
+// two at most 0.4 times its distance to the nearest other point (brute force).
+std::vector<AcuteVertex> acute_vertices(const std::vector<double>& xyz) {
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  std::vector<std::vector<sc::VertexId>> nbr(dt.vertex_capacity());
+  for (sc::TetId t = 0; t < dt.tet_capacity(); ++t) {
+    if (dt.is_dead(t) || !dt.is_ghost(t)) continue;
+    const sc::VertexId* v = dt.vertices(t);  // a hull triangle v[0..2]
+    for (int i = 0; i < 3; ++i) nbr[v[i]].push_back(v[(i + 1) % 3]);
+  }
+  std::vector<AcuteVertex> out;
+  const std::size_t n = xyz.size() / 3;
+  for (sc::VertexId v = 0; v < n; ++v) {
+    const double* p = &xyz[3 * v];
+    bool acute = false;
+    for (sc::VertexId a : nbr[v])
+      for (sc::VertexId b : nbr[v]) {
+        const double* q = &xyz[3 * a];
+        const double* s = &xyz[3 * b];
+        if (a != b && (q[0] - p[0]) * (s[0] - p[0]) + (q[1] - p[1]) * (s[1] - p[1]) + (q[2] - p[2]) * (s[2] - p[2]) > 0) acute = true;
+      }
+    if (!acute) continue;
+    double nn = INFINITY;
+    for (std::size_t w = 0; w < n; ++w)
+      if (w != v) nn = std::min(nn, std::hypot(xyz[3 * w] - p[0], xyz[3 * w + 1] - p[1], xyz[3 * w + 2] - p[2]));
+    double r = 1;
+    while (r > 0.4 * nn) r /= 2;
+    while (2 * r <= 0.4 * nn) r *= 2;
+    out.push_back({{p[0], p[1], p[2]}, r});
+  }
+  return out;
+}
+}  // namespace
+
+// Small input angles: refinement ends (it ran to its budget before the protecting
+// balls), never puts a Steiner point strictly inside a protecting ball, and the only
+// tets it leaves poor touch one (a vertex within 1.5 radii of the acute vertex: the
+// pieces of its segments end on the ball's sphere).
+TEST(Refiner, SmallInputAnglesEndWithPoorTetsOnlyAtTheirVertices) {
+  const std::uint64_t seed = st::test_seed(26);
+  const std::vector<double> xyz = sphere_points(120, seed);
+  const std::vector<AcuteVertex> acute = acute_vertices(xyz);
+  ASSERT_GT(acute.size(), 60u) << "the input should have many small angles";
+  for (sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::SnowGlobeDistance}) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.strategy = kind;
+    params.max_steiner = 200'000;
+    const sr::RefineResult r = sr::refine(dt, params);
+    std::printf("seed %llu, %s: %zu acute vertices, %llu Steiner points, %zu poor tets left, %llu points refused in the balls\n",
+                static_cast<unsigned long long>(seed), sr::strategy_name(kind), acute.size(),
+                static_cast<unsigned long long>(r.stats.steiner), r.quality.poor_rho,
+                static_cast<unsigned long long>(r.stats.protected_refusals));
+    ASSERT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.stats.protected_vertices, acute.size());
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    auto dist = [](const double* x, const AcuteVertex& a) { return std::hypot(x[0] - a.p[0], x[1] - a.p[1], x[2] - a.p[2]); };
+    std::size_t inside = 0;
+    for (sc::VertexId v = xyz.size() / 3; v < dt.vertex_capacity(); ++v)
+      for (const AcuteVertex& a : acute) inside += dist(dt.point(v), a) < a.r * (1 - 1e-6);
+    EXPECT_EQ(inside, 0u) << "Steiner points strictly inside a protecting ball";
+    std::size_t poor = 0, away = 0;
+    const std::vector<sc::TetId>& flat = r.flat_boundary_tets;
+    dt.for_each_finite_tet([&](sc::TetId t) {
+      if (std::binary_search(flat.begin(), flat.end(), t)) return;
+      const sc::VertexId* v = dt.vertices(t);
+      const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+      const bool sliver = kind != sr::StrategyKind::Circumcenter && q.sigma < params.sigma_bar;
+      if (q.rho < params.rho_bar && !sliver) return;
+      ++poor;
+      bool near = false;
+      for (int i = 0; i < 4 && !near; ++i)
+        for (const AcuteVertex& a : acute) near |= dist(dt.point(v[i]), a) <= 1.5 * a.r;
+      away += !near;
+    });
+    EXPECT_GT(poor, 0u) << "no tet left poor: the test no longer sees the small angles";
+    EXPECT_EQ(away, 0u) << "poor tets left away from every small angle";
+  }
+}
+
 // The torus placements' small box budget is the only source of approximate answers
 // (a good feasible point, a wider certified enclosure); without the torus fallback
 // every solve is exact.

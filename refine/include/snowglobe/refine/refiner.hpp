@@ -132,6 +132,9 @@ struct RefineStats {
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
+  // Acute input vertices (two input segments at less than 90 degrees) and the Steiner
+  // points refused inside their protecting balls (refine()'s contract).
+  std::uint64_t protected_vertices = 0, protected_refusals = 0;
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
   std::uint64_t picking_empty = 0;  // no picking region (R <= gamma l, or a flat tet): circumcentre
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
@@ -170,6 +173,14 @@ using EventLog = std::vector<InsertionEvent>;
 // ids, Li–Teng draws from params.seed). Throws std::invalid_argument for bad parameters
 // (rho_bar <= sqrt(6)/4, which no tet meets; negative sigma_bar or max_volume; gamma
 // outside [0, 1]; delta outside (0, 1]) and DegenerateInputError when the mesh is not 3D.
+// Small input angles: an input vertex where two hull segments meet at less than 90
+// degrees (most vertices of the hull of a smooth surface sample) gets a protecting ball
+// (radius: the largest power of two at most 0.4 times its distance to the nearest other
+// input vertex). Its segments are split on concentric shells, and no Steiner point goes
+// strictly inside the ball, so refinement ends; the bounds are met except in tets with a
+// vertex next to such a ball (within about 1.5 radii), which are left as they are
+// (RefineStats::protected_vertices, protected_refusals). Inputs without small angles
+// (a box) are refined exactly as without the rule.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
