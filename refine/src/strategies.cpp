@@ -487,6 +487,12 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       if (circumballs.contains(u)) continue;  // seen
       Circumball& b = circumball(u);
       if (!b.valid) continue;
+      // Flat boundary tets (domain.hpp) are left out like ghosts: four nearly coplanar
+      // points have a circumball of any size rounding gives them -- often one meeting
+      // everything, and the search then crossed every flat tet of a facet (350 of 380
+      // members, on the hull of a mechanical part). Their vertices are those of the
+      // domain tets beside them.
+      if (boundary && !boundary->in_domain(u)) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;
       b.member = true;

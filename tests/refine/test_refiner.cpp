@@ -283,9 +283,15 @@ TEST(Refiner, FacetsThatAreNotAxisParallel) {
         flat_volume += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
       }
       EXPECT_LT(flat_volume, 1e-12 * total);
-      std::printf("%s, %s: %zu flat boundary tets left out, %llu boundary points rounded\n",
+      const double sites = r.stats.solves ? static_cast<double>(r.stats.solver_sites) / static_cast<double>(r.stats.solves) : 0.0;
+      std::printf("%s, %s: %zu flat boundary tets left out, %llu boundary points rounded, %.1f sites per placement problem\n",
                   input == &box ? "rotated box" : "icosahedron", sr::strategy_name(kind), r.flat_boundary_tets.size(),
-                  static_cast<unsigned long long>(r.stats.boundary_points_rounded));
+                  static_cast<unsigned long long>(r.stats.boundary_points_rounded), sites);
+      // The member search leaves flat boundary tets out: their rounded circumballs met
+      // everything, and the rotated box's problems had 78 sites instead of 21.
+      if (kind != sr::StrategyKind::Circumcenter) {
+        EXPECT_LT(sites, 40.0);
+      }
     }
 }
 
