@@ -87,6 +87,9 @@ void Domain::init(const core::Delaunay& mesh) {
     }
   }
   protect_acute_vertices(mesh);
+  walk_ = facet_plane_.size() > kWalkFacets;
+  input_ = walk_ ? mesh : core::Delaunay{};
+  walk_hint_ = core::kNone;
 }
 
 namespace {
@@ -243,12 +246,45 @@ int Domain::common_facet(const VertexId* v, int n) const {
 }
 
 bool Domain::strictly_inside(const double* x) const {
+  using predicates::Sign;
+  if (walk_) {
+    const core::Location loc = input_.locate(x, walk_hint_);
+    if (loc.tet != core::kNone) {
+      if (loc.outside) return false;  // strictly beyond a hull triangle
+      // x is in the closure of this tet of the input's triangulation, so inside the
+      // closed hull; it is on the hull's boundary only on a face, edge or vertex of the
+      // tet there, which lies in a facet through one of the tet's vertices.
+      const VertexId* v = input_.vertices(loc.tet);
+      walk_hint_ = v[0];
+      for (int i = 0; i < 4; ++i)
+        for (int f : input_facets_[v[i]]) {
+          const auto& p = facet_plane_[static_cast<std::size_t>(f)];
+          if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != Sign::Negative) return false;
+        }
+      return true;
+    }
+  }
   for (const auto& p : facet_plane_)
-    if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != predicates::Sign::Negative) return false;
+    if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != Sign::Negative) return false;
   return true;
 }
 
 bool Domain::inside_or_on(const double* x, int skip) const {
+  if (walk_) {
+    const core::Location loc = input_.locate(x, walk_hint_);
+    if (loc.tet != core::kNone) {
+      const VertexId* v = input_.vertices(loc.tet);
+      walk_hint_ = v[0];
+      if (!loc.outside) return true;  // in the closed hull: beyond no facet plane
+      // Strictly beyond this hull triangle's facet: the answer unless that is `skip`
+      // (a point on skip rounded outwards), where the other facets decide.
+      if (common_facet(v, 3) != skip) return false;
+    }
+  }
+  return all_below(x, skip);
+}
+
+bool Domain::all_below(const double* x, int skip) const {
   for (std::size_t f = 0; f < facet_plane_.size(); ++f) {
     if (static_cast<int>(f) == skip) continue;
     const auto& p = facet_plane_[f];

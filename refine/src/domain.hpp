@@ -57,6 +57,8 @@ class Domain {
   }
 
   // Exact: x strictly inside the input hull / not beyond any facet plane except `skip`.
+  // O(facets) for a few facets; with many (the hull of a surface sample has thousands),
+  // a walk in a copy of the input's triangulation and the facets at the tet found.
   bool strictly_inside(const double* x) const;
   bool inside_or_on(const double* x, int skip = -1) const;
 
@@ -110,6 +112,14 @@ class Domain {
   std::vector<std::array<int, 2>> segment_facets_;
   std::vector<std::array<std::array<double, 3>, 3>> facet_plane_;
   std::unordered_map<std::uint64_t, std::uint32_t> subsegments_;
+  // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
+  // hull is the domain, exactly, whatever the refinement's rounded boundary points do
+  // to the mesh's own hull.
+  static constexpr std::size_t kWalkFacets = 32;
+  core::Delaunay input_;
+  bool walk_ = false;
+  mutable VertexId walk_hint_ = core::kNone;
+  bool all_below(const double* x, int skip) const;  // the O(facets) test
   std::vector<double> protect_radius_;  // per vertex (input vertices only), 0: none
   // The protected vertices' centres and radii as a k-d tree (implicit, median splits):
   // the balls are disjoint, so only the nearest centre can hold a point.

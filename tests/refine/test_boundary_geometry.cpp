@@ -8,6 +8,10 @@
 #include <cmath>
 
 #include "boundary_geometry.hpp"
+#include "domain.hpp"
+#include <vector>
+#include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/predicates/orient.hpp>
 #include <snowglobe/solver/number.hpp>
 
 #include "support/random.hpp"
@@ -101,3 +105,69 @@ TEST(BoundaryGeometry, DiametralBallsEqualAnExactOracleNearTheSphere) {
 }
 
 }  // namespace
+
+namespace {
+// Exact oracles for Domain's hull tests: every facet plane in turn.
+bool all_facets(const snowglobe::refine::detail::Domain& d, const double* x, int skip, bool strict) {
+  for (std::size_t f = 0; f < d.num_facets(); ++f) {
+    if (static_cast<int>(f) == skip) continue;
+    const auto& p = d.facet_plane(static_cast<int>(f));
+    const auto s = snowglobe::predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x);
+    if (strict ? s != snowglobe::predicates::Sign::Negative : s == snowglobe::predicates::Sign::Positive) return false;
+  }
+  return true;
+}
+}  // namespace
+
+// With many facets Domain answers "inside the hull" by a walk in the input's
+// triangulation and the facets at the tet found; it must agree with the plain test over
+// every facet, notably for points on the hull (hull triangles' rounded interior points,
+// their vertices, edge midpoints) and a rounding error either side.
+TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
+  namespace sc = snowglobe::core;
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(31));
+  std::vector<double> xyz;
+  while (xyz.size() < 3 * 150) {
+    const double p[3] = {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    if (len > 1 || len < 0.1) continue;
+    for (double c : p) xyz.push_back(std::round(c / len * 64) / 64);  // coplanar hull triangles too
+  }
+  for (int i = 0; i < 100; ++i) xyz.insert(xyz.end(), {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)});
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  snowglobe::refine::detail::Domain d;
+  d.init(dt);
+  ASSERT_GT(d.num_facets(), 32u) << "the walk is used only above 32 facets";
+  std::vector<std::array<double, 3>> queries;
+  for (sc::TetId t = 0; t < dt.tet_capacity(); ++t) {
+    if (dt.is_dead(t) || !dt.is_ghost(t)) continue;
+    const double *a = dt.point(dt.vertices(t)[0]), *b = dt.point(dt.vertices(t)[1]), *c = dt.point(dt.vertices(t)[2]);
+    const double w[3] = {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)};
+    const double s = w[0] + w[1] + w[2];
+    std::array<double, 3> on, mid;
+    for (int k = 0; k < 3; ++k) on[k] = (w[0] * a[k] + w[1] * b[k] + w[2] * c[k]) / s, mid[k] = 0.5 * (a[k] + b[k]);
+    for (const auto& q : {on, mid, std::array<double, 3>{a[0], a[1], a[2]}}) {
+      queries.push_back(q);
+      for (int k = 0; k < 3; ++k)
+        for (double dir : {-1.0, 1.0}) {
+          std::array<double, 3> r = q;
+          r[k] = std::nextafter(r[k], dir * INFINITY);
+          queries.push_back(r);
+        }
+    }
+  }
+  for (int i = 0; i < 2000; ++i) queries.push_back({rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2)});
+  std::size_t on_boundary = 0, disagree = 0;
+  for (const auto& q : queries) {
+    const bool strict = all_facets(d, q.data(), -1, true), closed = all_facets(d, q.data(), -1, false);
+    on_boundary += closed && !strict;
+    disagree += d.strictly_inside(q.data()) != strict;
+    disagree += d.inside_or_on(q.data()) != closed;
+    for (int skip : {0, static_cast<int>(rng.integer(0, static_cast<long>(d.num_facets()) - 1))})
+      disagree += d.inside_or_on(q.data(), skip) != all_facets(d, q.data(), skip, false);
+  }
+  std::printf("%zu facets, %zu queries, %zu on the hull\n", d.num_facets(), queries.size(), on_boundary);
+  EXPECT_GT(on_boundary, 100u);
+  EXPECT_EQ(disagree, 0u);
+}
