@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <snowglobe/predicates/orient.hpp>
 #include <snowglobe/solver/number.hpp>
@@ -147,13 +148,51 @@ bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
   const RV rn = cross(rsub(b, a), rsub(c, a));
   const RV ra = {to_rational(a[0]), to_rational(a[1]), to_rational(a[2])};
   const Rational d = dot(rn, ra);
+  // A coordinate whose normal component is 0 does not change xk: it stays put (the
+  // offsets the loops would try for it repeat the same xk; the first success has offset
+  // 0 there anyway). Planes through an axis are common in mechanical parts.
+  const int max_i = rn[i1] == 0 ? 0 : 2 * kSnapUlps, max_j = rn[i2] == 0 ? 0 : 2 * kSnapUlps;
+  double v1[2 * kSnapUlps + 1], v2[2 * kSnapUlps + 1];
+  for (int i = 0; i <= max_i; ++i) v1[i] = step_ulps(p[i1], offset(i));
+  for (int j = 0; j <= max_j; ++j) v2[j] = step_ulps(p[i2], offset(j));
+  // xk = (d - n1 x1 - n2 x2) / nk is dyadic (a double candidate) only if the odd part m
+  // of nk's numerator divides d - n1 x1 - n2 x2 scaled to an integer: residues modulo m
+  // rule out most tries before their rational division (for a plane in general
+  // position all of them; the search was 28% of refining the knot hull).
+  using boost::multiprecision::mpz_int;
+  mpz_int m = abs(mpz_int(boost::multiprecision::numerator(rn[k])));
+  m >>= static_cast<unsigned>(boost::multiprecision::lsb(m));
+  mpz_int rd, r1[2 * kSnapUlps + 1], r2[2 * kSnapUlps + 1];
+  if (m != 1) {
+    // Every term times 2^S is an integer for S the largest denominator exponent.
+    std::vector<Rational> terms{d};
+    for (int i = 0; i <= max_i; ++i) terms.push_back(rn[i1] * to_rational(v1[i]));
+    for (int j = 0; j <= max_j; ++j) terms.push_back(rn[i2] * to_rational(v2[j]));
+    unsigned S = 0;
+    for (const Rational& t : terms)
+      S = std::max(S, static_cast<unsigned>(boost::multiprecision::msb(mpz_int(boost::multiprecision::denominator(t)))));
+    auto residue = [&](const Rational& t) {
+      const mpz_int scaled = mpz_int(boost::multiprecision::numerator(t)) << (S - static_cast<unsigned>(boost::multiprecision::msb(
+                                                                                mpz_int(boost::multiprecision::denominator(t)))));
+      mpz_int r = scaled % m;
+      if (r < 0) r += m;
+      return r;
+    };
+    rd = residue(terms[0]);
+    for (int i = 0; i <= max_i; ++i) r1[i] = residue(terms[static_cast<std::size_t>(1 + i)]);
+    for (int j = 0; j <= max_j; ++j) r2[j] = residue(terms[static_cast<std::size_t>(2 + max_i + j)]);
+  }
   for (int s = 0; s <= 2 * kSnapUlps; ++s)  // by growing L1 distance of the offsets
-    for (int i = 0; i < 2 * kSnapUlps + 1; ++i)
-      for (int j = 0; j < 2 * kSnapUlps + 1; ++j) {
+    for (int i = 0; i <= max_i; ++i)
+      for (int j = 0; j <= max_j; ++j) {
         if (i + j != s) continue;
+        if (m != 1) {
+          mpz_int r = rd - r1[i] - r2[j];
+          if (r % m != 0) continue;
+        }
         P3 q;
-        q[i1] = step_ulps(p[i1], offset(i));
-        q[i2] = step_ulps(p[i2], offset(j));
+        q[i1] = v1[i];
+        q[i2] = v2[j];
         const Rational xk = (d - rn[i1] * to_rational(q[i1]) - rn[i2] * to_rational(q[i2])) / rn[k];
         if (!exact_double(xk, q[k])) continue;
         if (predicates::orient3d(a, b, c, q.data()) == predicates::Sign::Zero) {

@@ -171,3 +171,79 @@ TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
   EXPECT_GT(on_boundary, 100u);
   EXPECT_EQ(disagree, 0u);
 }
+
+namespace {
+// The window search of snap_to_plane written plainly: offsets 0, 1, -1, ..., 4, -4 ulps
+// on the two coordinates with the smaller normal components, by growing L1 distance,
+// the third solved exactly; the first that is a double on the plane.
+bool oracle_snap(const double* a, const double* b, const double* c, std::array<double, 3>& p) {
+  const R3 A = lift(a), u = sub(lift(b), A), v = sub(lift(c), A);
+  const R3 n = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  if (dot(n, sub(lift(p.data()), A)) == 0) return true;
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (abs(n[i]) > abs(n[k])) k = i;  // (the largest in rationals: ties as in doubles only by luck; see below)
+  const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+  auto step = [](double x, int o) {
+    if (x == 0) return x;
+    for (; o > 0; --o) x = std::nextafter(x, INFINITY);
+    for (; o < 0; ++o) x = std::nextafter(x, -INFINITY);
+    return x;
+  };
+  auto off = [](int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); };
+  const Rational dd = dot(n, A);
+  for (int s = 0; s <= 8; ++s)
+    for (int i = 0; i <= 8; ++i)
+      for (int j = 0; j <= 8; ++j) {
+        if (i + j != s) continue;
+        std::array<double, 3> q;
+        q[static_cast<std::size_t>(i1)] = step(p[static_cast<std::size_t>(i1)], off(i));
+        q[static_cast<std::size_t>(i2)] = step(p[static_cast<std::size_t>(i2)], off(j));
+        const Rational xk = (dd - n[static_cast<std::size_t>(i1)] * to_rational(q[static_cast<std::size_t>(i1)]) -
+                             n[static_cast<std::size_t>(i2)] * to_rational(q[static_cast<std::size_t>(i2)])) /
+                            n[static_cast<std::size_t>(k)];
+        const double x = snowglobe::solver::to_double(xk);
+        if (!std::isfinite(x) || to_rational(x) != xk) continue;
+        q[static_cast<std::size_t>(k)] = x;
+        p = q;
+        return true;
+      }
+  return false;
+}
+}  // namespace
+
+// snap_to_plane skips the tries whose third coordinate cannot be a double (residues
+// modulo the odd part of the normal) and the offsets of a coordinate the plane does
+// not depend on: it must find exactly the point the plain search finds. Planes in
+// general position, through an axis, axis-parallel; points that are hypotenuse
+// midpoints (a double solution often exists), centroids, and random points nearby.
+TEST(BoundaryGeometry, SnapToPlaneEqualsThePlainSearch) {
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(32));
+  int found = 0, cases = 0;
+  for (int t = 0; t < 3000; ++t) {
+    double a[3], b[3], c[3];
+    for (int k = 0; k < 3; ++k) a[k] = rng.uniform(-1, 1), b[k] = rng.uniform(-1, 1), c[k] = rng.uniform(-1, 1);
+    if (t % 3 == 1) b[2] = a[2], c[2] = a[2] + 0.5;  // through an axis... (normal with a zero component)
+    if (t % 3 == 1) c[0] = a[0], c[1] = a[1];
+    if (t % 5 == 2) a[2] = b[2] = c[2] = 0.375;  // axis-parallel
+    std::array<double, 3> p;
+    const int kind = t % 3;
+    for (int k = 0; k < 3; ++k)
+      p[static_cast<std::size_t>(k)] = kind == 0 ? 0.5 * (a[k] + b[k]) : (kind == 1 ? (a[k] + b[k] + c[k]) / 3 : a[k] + rng.uniform(-1e-3, 1e-3));
+    std::array<double, 3> mine = p, theirs = p;
+    // (The oracle breaks a tie between equal largest normal components by rationals;
+    // snap_to_plane by the rounded doubles. They pick the same axis unless the rounded
+    // components tie, which these inputs do not hit.)
+    const bool ok = snowglobe::refine::detail::snap_to_plane(a, b, c, mine);
+    const bool ok2 = oracle_snap(a, b, c, theirs);
+    ++cases;
+    found += ok;
+    EXPECT_EQ(ok, ok2) << "case " << t;
+    if (ok && ok2) {
+      EXPECT_EQ(mine, theirs) << "case " << t;
+    }
+  }
+  std::printf("%d of %d points snapped onto their plane\n", found, cases);
+  EXPECT_GT(found, cases / 10);
+  EXPECT_LT(found, cases);
+}
