@@ -10,7 +10,8 @@
 // their vertices, and of their interior and boundary Steiner points apart.
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
-// volume bound; a box with a dense cluster (graded). SNOWGLOBE_BENCH_SMOKE=1 shrinks
+// volume bound; a box with a dense cluster (graded); 400 points on a sphere, whose hull
+// has small angles at nearly every vertex (its rows report the poor tets left there). SNOWGLOBE_BENCH_SMOKE=1 shrinks
 // them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
 // Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
 // (tetgen -rq<R>), timed together from the outside, once with its default mesh
@@ -22,6 +23,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -42,6 +44,9 @@ struct Input {
   std::string name;
   std::vector<double> xyz;
   double max_volume = 0;
+  // Small input angles (refiner.hpp): tets at the acute vertices' protecting balls are
+  // left as they are, so missed bounds there are expected, not failures.
+  bool small_angles = false;
 };
 
 std::vector<double> cube_corners(double s = 1) {
@@ -68,6 +73,16 @@ std::vector<Input> inputs(bool smoke) {
     graded.xyz.insert(graded.xyz.end(), {p[0], p[1], p[2]});
   }
   out.push_back(graded);
+  // Points on a sphere: nearly every hull vertex has hull edges at less than 90 degrees,
+  // like the hull of any smooth surface sample.
+  Input sphere{smoke ? "sphere hull (60, small angles)" : "sphere hull (400, small angles)", {}, 0, true};
+  while (sphere.xyz.size() < 3 * static_cast<std::size_t>(smoke ? 60 : 400)) {
+    const double p[3] = {2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1};
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    if (len > 1 || len < 0.1) continue;
+    for (double c : p) sphere.xyz.push_back(c / len);
+  }
+  out.push_back(sphere);
   return out;
 }
 
@@ -190,7 +205,7 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
         p.delta = delta;
         r[k] = sr::refine(dt, p);
         if (k == 1) seconds = r[k].stats.seconds;
-        if (r[k].quality.poor_rho || r[k].budget_exhausted) ++failures;
+        if ((r[k].quality.poor_rho && !in.small_angles) || r[k].budget_exhausted) ++failures;
       }
       const auto [ci, cb] = steiner_split(r[0].stats);
       const auto [si, sb] = steiner_split(r[1].stats);
@@ -279,13 +294,18 @@ int main(int argc, char** argv) {
       Row row{in.name, method, s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
       char note[200];
-      const bool missed = r.quality.poor_rho || r.quality.small_dihedral;
+      const bool missed = (r.quality.poor_rho || r.quality.small_dihedral) && !in.small_angles;
       // Where the Steiner points went: interior points and boundary splits.
       const auto [interior, on_boundary] = steiner_split(r.stats);
       std::snprintf(note, sizeof note, "%.0f Steiner/s, %llu interior + %llu boundary%s%s",
                     static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds),
                     static_cast<unsigned long long>(interior), static_cast<unsigned long long>(on_boundary),
                     missed ? ", bound NOT met" : "", r.budget_exhausted ? ", budget exhausted" : "");
+      if (in.small_angles) {
+        const std::size_t len = std::strlen(note);
+        std::snprintf(note + len, sizeof note - len, ", %zu tets with rho >= %g left at %llu acute vertices", r.quality.poor_rho, rho,
+                      static_cast<unsigned long long>(r.stats.protected_vertices));
+      }
       row.note = note;
       if (missed || r.budget_exhausted) ++failures;
       print(row);
