@@ -91,8 +91,9 @@ class Domain {
   // |x - v| = 2^i (split_point), where two pieces out of v of the same length never
   // encroach each other whatever their angle; the piece inside the ball is never split,
   // and no other Steiner point goes strictly inside a ball. Tets that only points inside
-  // a ball could improve are left as they are (TetGen and Shewchuk's refinement give up
-  // quality next to small input angles the same way).
+  // a ball could improve are left as they are: Delaunay refinement cannot meet a
+  // radius-edge bound next to small input angles in general (TetGen leaves such tets
+  // too: bench_refine's sphere rows).
   // The protecting radius of v, or 0 (not an acute input vertex).
   double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
   std::size_t num_protected() const { return protected_.size(); }

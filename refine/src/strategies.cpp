@@ -489,9 +489,9 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       if (!b.valid) continue;
       // Flat boundary tets (domain.hpp) are left out like ghosts: four nearly coplanar
       // points have a circumball of any size rounding gives them -- often one meeting
-      // everything, and the search then crossed every flat tet of a facet (350 of 380
-      // members, on the hull of a mechanical part). Their vertices are those of the
-      // domain tets beside them.
+      // everything, and the search then crossed every flat tet of a facet (about 350 of
+      // 380 members on the hull of a mechanical part). Their vertices belong to the
+      // domain tets beside them too.
       if (boundary && !boundary->in_domain(u)) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;

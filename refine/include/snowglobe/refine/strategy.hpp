@@ -84,11 +84,12 @@ solver::SolverOptions placement_solver_options();
 //
 // The search region is the snow globe of t (or, without one and with the torus
 // fallback, the solid spindle torus of t's shortest edge) ∩ the picking region, stated
-// as the smaller of the two balls alone when it lies inside the other. The sites are the vertices of the tets whose circumballs meet both the picking ball and
-// the globe (for the torus: its bounding ball) -- the nearest vertex of any point there
-// is among them. The potential sliver facets are the
-// faces of those tets with rho < rho_bar whose forbidden regions meet the search
-// region; with forbid they are subtracted from it (distance maximisation, strategy 4),
+// as the smaller of the two balls alone when it lies inside the other. The sites are
+// the vertices of the tets whose circumballs meet both the picking ball and the globe
+// (for the torus: its bounding ball), flat boundary tets left out -- the nearest vertex
+// of any point there is among them. The potential sliver facets are the faces of those
+// tets with rho < rho_bar whose forbidden regions meet the search region; with forbid
+// they are subtracted from it (distance maximisation, strategy 4),
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
 // plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
 // measured with l_g. max_facets keeps only that many facets, those whose planes pass
