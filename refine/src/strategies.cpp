@@ -476,6 +476,13 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     }
     return *entry;
   };
+  // BoundaryView::in_domain, asked once per tet (the member search and the boundary's
+  // constraints both need it). Only with a boundary.
+  auto in_domain = [&](TetId u) {
+    Circumball& b = circumball(u);
+    if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
+    return b.in_domain == 1;
+  };
   // The tets whose circumballs meet both balls: a face-connected set containing t.
   std::vector<TetId> members{t.tet}, stack{t.tet};
   circumball(t.tet).member = true;
@@ -492,7 +499,10 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       // everything, and the search then crossed every flat tet of a facet (about 350 of
       // 380 members on the hull of a mechanical part). Their vertices belong to the
       // domain tets beside them too.
-      if (boundary && !boundary->in_domain(u)) continue;
+      if (boundary) {
+        if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
+        if (b.in_domain == 0) continue;
+      }
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;
       b.member = true;
@@ -581,11 +591,6 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
   }
   if (boundary) {
-    auto in_domain = [&](TetId u) {
-      Circumball& b = circumball(u);
-      if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
-      return b.in_domain == 1;
-    };
     empty_ = add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
   }
   if (empty_) return;  // no forbidden region can matter
