@@ -11,8 +11,8 @@
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound; a box with a dense cluster (graded); 400 points on a sphere, whose hull
-// has small angles at nearly every vertex (its rows report the poor tets left there). SNOWGLOBE_BENCH_SMOKE=1 shrinks
-// them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
+// has small angles at nearly every vertex (its rows report the poor tets left there).
+// SNOWGLOBE_BENCH_SMOKE=1 shrinks them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
 // Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
 // (tetgen -rq<R>), timed together from the outside, once with its default mesh
 // optimisation and once with -O0 (no post-processing, like ours). Its output is read
