@@ -173,6 +173,20 @@ bool run_tetgen(const Input& in, double rho, double angle, bool optimise, Row& r
   return true;
 }
 
+// The parameters of one row: the command line's, the input's volume bound.
+sr::RefineParams row_params(const Input& in, sr::StrategyKind kind, double rho, double sigma, double min_dihedral,
+                            double gamma, double delta) {
+  sr::RefineParams p;
+  p.strategy = kind;
+  p.rho_bar = rho;
+  p.sigma_bar = sigma;
+  p.min_dihedral_deg = min_dihedral;
+  p.max_volume = in.max_volume;
+  p.gamma = gamma;
+  p.delta = delta;
+  return p;
+}
+
 // Interior Steiner points and boundary splits. Every strategy splits the boundary by
 // the same encroachment rules, but how many splits it forces depends on where it puts
 // its interior points.
@@ -196,14 +210,8 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
       for (int k = 0; k < 2; ++k) {
         sc::Delaunay dt;
         dt.insert_range(in.xyz);
-        sr::RefineParams p;
-        p.strategy = k == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
-        p.rho_bar = rho;
-        p.sigma_bar = sigma;
-        p.max_volume = in.max_volume;
-        p.gamma = gamma;
-        p.delta = delta;
-        r[k] = sr::refine(dt, p);
+        const auto kind = k == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
+        r[k] = sr::refine(dt, row_params(in, kind, rho, sigma, 0, gamma, delta));
         if (k == 1) seconds = r[k].stats.seconds;
         if ((r[k].quality.poor_rho && !in.small_angles) || r[k].budget_exhausted) ++failures;
       }
@@ -278,15 +286,7 @@ int main(int argc, char** argv) {
       sc::Delaunay dt;
       const auto t0 = std::chrono::steady_clock::now();
       dt.insert_range(in.xyz);
-      sr::RefineParams p;
-      p.strategy = v.kind;
-      p.rho_bar = rho;
-      p.sigma_bar = sigma;
-      p.min_dihedral_deg = v.min_dihedral;
-      p.max_volume = in.max_volume;
-      p.gamma = gamma;
-      p.delta = delta;
-      const sr::RefineResult r = sr::refine(dt, p);
+      const sr::RefineResult r = sr::refine(dt, row_params(in, v.kind, rho, sigma, v.min_dihedral, gamma, delta));
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       char method[64];
       std::snprintf(method, sizeof method, v.min_dihedral > 0 ? "%s, dihedral >= %g" : "%s", sr::strategy_name(v.kind),

@@ -478,11 +478,11 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   };
   // BoundaryView::in_domain, asked once per tet (the member search and the boundary's
   // constraints both need it). Only with a boundary.
-  auto in_domain = [&](TetId u) {
-    Circumball& b = circumball(u);
+  auto cached_in_domain = [&](TetId u, Circumball& b) {  // b: u's entry
     if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
     return b.in_domain == 1;
   };
+  auto in_domain = [&](TetId u) { return cached_in_domain(u, circumball(u)); };
   // The tets whose circumballs meet both balls: a face-connected set containing t.
   std::vector<TetId> members{t.tet}, stack{t.tet};
   circumball(t.tet).member = true;
@@ -499,10 +499,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       // everything, and the search then crossed every flat tet of a facet (about 350 of
       // 380 members on the hull of a mechanical part). Their vertices belong to the
       // domain tets beside them too.
-      if (boundary) {
-        if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
-        if (b.in_domain == 0) continue;
-      }
+      if (boundary && !cached_in_domain(u, b)) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;
       b.member = true;
