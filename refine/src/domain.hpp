@@ -38,6 +38,11 @@ class Domain {
   void add_vertex(VertexId v, Feature f);
   Feature feature(VertexId v) const { return v < features_.size() ? features_[v] : Feature{}; }
   bool on_boundary(VertexId v) const { return feature(v).kind != Feature::Interior; }
+  // An input vertex or a segment split: what a subsegment can end at.
+  bool on_segment_end(VertexId v) const {
+    const Feature::Kind k = feature(v).kind;
+    return k == Feature::Input || k == Feature::Segment;
+  }
   bool on_facet(VertexId v, int facet) const;
   // A facet holding all n vertices, or -1.
   int common_facet(const VertexId* v, int n) const;
@@ -73,9 +78,9 @@ class Domain {
   }
   // The segment id of subsegment ab, or -1 if ab is not one.
   int subsegment(VertexId a, VertexId b) const {
-    // Subsegments end at hull vertices and segment splits, never at interior points:
-    // most queries are answered without the hash table.
-    if (feature(a).kind == Feature::Interior || feature(b).kind == Feature::Interior) return -1;
+    // Subsegments end at hull vertices and segment splits, never at interior points or
+    // facet splits: most queries are answered without the hash table.
+    if (!on_segment_end(a) || !on_segment_end(b)) return -1;
     const auto it = subsegments_.find(key(a, b));
     return it == subsegments_.end() ? -1 : static_cast<int>(it->second);
   }
