@@ -84,6 +84,7 @@ void validate(const RefineParams& p) {
 struct Measure {
   double shortest = 0, R = kInf, volume = 0;
   P3 centre{};
+  bool has_centre = false;  // else R is +inf
 };
 Measure measure(const double* p[4]) {
   Measure m;
@@ -94,6 +95,7 @@ Measure measure(const double* p[4]) {
   }
   m.shortest = std::sqrt(l2);
   if (circumcenter(p[0], p[1], p[2], p[3], m.centre.data())) {
+    m.has_centre = true;
     const double dx = m.centre[0] - p[0][0], dy = m.centre[1] - p[0][1], dz = m.centre[2] - p[0][2];
     m.R = std::sqrt(dx * dx + dy * dy + dz * dz);
   }
@@ -202,7 +204,7 @@ class DomainView final : public BoundaryView {
 class Engine {
  public:
   Engine(Delaunay& m, const RefineParams& p, SteinerStrategy& s, EventLog* log)
-      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), view_(m, domain_), ctx_{m, p, stats_, rng_, &view_} {}
+      : m_(m), p_(p), s_(s), log_(log), rng_(p.seed), view_(m, domain_), ctx_{m, p, stats_, rng_, &view_, &balls_} {}
 
   RefineResult run() {
     const auto start = std::chrono::steady_clock::now();
@@ -211,6 +213,7 @@ class Engine {
     domain_.init(m_);
     stats_.protected_vertices = domain_.num_protected();
     gen_.assign(m_.tet_capacity(), 0);
+    balls_.assign(m_.tet_capacity(), kNotCached);
     std::vector<TetId> all;
     m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
     examine(all);
@@ -273,6 +276,7 @@ class Engine {
     const VertexId* v = m_.vertices(t);
     const double* p[4] = {m_.point(v[0]), m_.point(v[1]), m_.point(v[2]), m_.point(v[3])};
     const Measure q = measure(p);
+    balls_[t] = {q.centre[0], q.centre[1], q.centre[2], q.has_centre ? q.R : -1.0};
     bool sliver;
     if (!poor(q, p, sliver)) return;
     Entry e{q.shortest, {v[0], v[1], v[2], v[3]}, t, gen_[t]};
@@ -610,8 +614,14 @@ class Engine {
   // vertex is inside the diametral ball, that apex is); for a subsegment, the link
   // vertices, each seen from some new tet around it.
   void examine(const std::vector<TetId>& tets) {
-    if (gen_.size() < m_.tet_capacity()) gen_.resize(m_.tet_capacity(), 0);
-    for (TetId t : tets) ++gen_[t];
+    if (gen_.size() < m_.tet_capacity()) {
+      gen_.resize(m_.tet_capacity(), 0);
+      balls_.resize(m_.tet_capacity(), kNotCached);
+    }
+    for (TetId t : tets) {
+      ++gen_[t];
+      balls_[t] = kNotCached;  // consider() caches the domain tets'
+    }
     for (TetId t : tets) {
       if (!domain_.domain_tet(m_, t)) continue;
       consider(t);
@@ -649,6 +659,10 @@ class Engine {
   std::deque<Split> segments_, facets_;
   std::set<Key3> refused_;
   std::vector<std::uint32_t> gen_;
+  // Each live domain tet's circumball as consider() measured it, for the strategies
+  // (StrategyContext::circumballs); kNotCached for the others.
+  static constexpr CachedCircumball kNotCached = {0, 0, 0, std::numeric_limits<double>::quiet_NaN()};
+  std::vector<CachedCircumball> balls_;
   std::vector<TetId> cavity_, scratch_;
   std::vector<Key3> seen_;  // encroached's scratch
   P3 cavity_point_{};

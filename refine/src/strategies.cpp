@@ -205,8 +205,10 @@ class PlacementBuilder {
  public:
   // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
   // widest: facets whose region misses the search region even then are dropped here).
+  // cache: the engine's circumballs (StrategyContext::circumballs), or null.
   PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap);
+                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
+                   const std::vector<CachedCircumball>* cache);
   // The problem for this sigma_bar, at most sigma_cap (empty when the tet has no picking
   // region, or no snow globe and the torus fallback is off). Copies the gathered base and
   // adds the facets' forbidden regions (or, for Angle, their weighted planes).
@@ -349,7 +351,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     // (Every sigma it asks for is sigma_bar or less: relaxations halve it, and 0 stands
     // for sigma_bar.)
     const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
-                                   sigma_bar);
+                                   sigma_bar, ctx.circumballs);
     const solver::SolverOptions options = placement_solver_options();
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
@@ -431,7 +433,8 @@ solver::SolverOptions placement_solver_options() {
 }
 
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap)
+                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
+                                   const std::vector<CachedCircumball>* cache)
     : params_(params), objective_(objective), sigma_cap_(sigma_cap) {
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
@@ -456,11 +459,18 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   ready_ = true;
   torus_ = torus.has_value();
 
-  // Circumballs of the tets looked at, each computed once (the member search and the
-  // faces' test below both need them). valid: finite tet with a circumcentre. A
-  // reference stays valid until the next lookup.
+  // Circumballs of the tets looked at, each looked up once (the member search and the
+  // faces' test below both need them): the engine's when it has them (it computed every
+  // domain tet's at its creation: computing them again was 2% of a refinement), else
+  // computed the same way. valid: finite tet with a circumcentre. A reference stays
+  // valid until the next lookup.
   thread_local CircumballTable circumballs;
   circumballs.start();
+  auto compute = [&](TetId u, Circumball& b) {
+    const VertexId* v = mesh.vertices(u);
+    b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
+    if (b.valid) b.r = dist(b.c, mesh.point(v[0]));
+  };
   auto circumball = [&](TetId u) -> Circumball& {
     auto [entry, fresh] = circumballs.find_or_add(u);
     if (fresh) {
@@ -469,9 +479,20 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       b.member = false;
       b.in_domain = -1;
       if (!mesh.is_ghost(u)) {
-        const VertexId* v = mesh.vertices(u);
-        b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
-        if (b.valid) b.r = dist(b.c, mesh.point(v[0]));
+        const CachedCircumball* cached = cache && u < cache->size() ? &(*cache)[u] : nullptr;
+        if (cached && !std::isnan((*cached)[3])) {
+          b.valid = (*cached)[3] >= 0;
+          if (b.valid) b.c[0] = (*cached)[0], b.c[1] = (*cached)[1], b.c[2] = (*cached)[2], b.r = (*cached)[3];
+          if (params.debug_checks) {
+            Circumball fresh_b{};
+            compute(u, fresh_b);
+            if (fresh_b.valid != b.valid ||
+                (b.valid && (fresh_b.r != b.r || fresh_b.c[0] != b.c[0] || fresh_b.c[1] != b.c[1] || fresh_b.c[2] != b.c[2])))
+              throw std::logic_error("PlacementBuilder: the engine's cached circumball of a tet is stale");
+          }
+        } else {
+          compute(u, b);
+        }
       }
     }
     return *entry;
@@ -665,7 +686,7 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
                                                   const PoorTet& t, PlacementObjective objective,
                                                   double sigma_bar, bool forbid, std::size_t max_facets,
                                                   const BoundaryView* boundary) {
-  return PlacementBuilder(mesh, params, t, objective, boundary, std::max(sigma_bar, params.sigma_bar))
+  return PlacementBuilder(mesh, params, t, objective, boundary, std::max(sigma_bar, params.sigma_bar), nullptr)
       .problem(sigma_bar, forbid, max_facets);
 }
 

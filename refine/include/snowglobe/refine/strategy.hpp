@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/refine/quality.hpp>
@@ -47,12 +48,21 @@ class BoundaryView {
   virtual void facet_plane(int f, std::array<double, 3>& n, double& d) const = 0;
 };
 
+// A circumball as the engine computed it when the tet was created: centre and radius
+// (refine::circumcenter, the radius measured to the tet's first vertex), radius -1 for a
+// tet without a circumcentre, NaN where nothing is cached (ghost and flat tets).
+using CachedCircumball = std::array<double, 4>;
+
 struct StrategyContext {
   const core::Delaunay& mesh;
   const RefineParams& params;
   RefineStats& stats;
   std::mt19937_64& rng;
   const BoundaryView* boundary = nullptr;
+  // The circumballs of the mesh's live tets, by TetId (entries past its end: not
+  // cached), or null. Strategies that look at many tets around the poor one read them
+  // here instead of computing them again.
+  const std::vector<CachedCircumball>* circumballs = nullptr;
 };
 
 struct Placement {
