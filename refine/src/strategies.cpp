@@ -459,6 +459,63 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   ready_ = true;
   torus_ = torus.has_value();
 
+  // The sigma-independent part of every problem, in the order problem() appends to it:
+  // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
+  auto add_sites_and_balls = [&](const std::vector<VertexId>& site) {
+    base_.reserve(site.size(), 2 + 16, 3 + 16);  // 16: a guess at the boundary's constraints
+    if (objective == PlacementObjective::Distance)
+      for (VertexId v : site) {
+        const double* p = mesh.point(v);
+        base_.add_site({p[0], p[1], p[2]});
+      }
+    else
+      for (VertexId v : site) sites_.push_back({mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]});
+    // The smaller ball first: the solver's branch and bound starts from the first ball of
+    // the conjunction.
+    if (torus) {
+      region_.push_back(base_.inside(base_.add_ball(pick.centre, pick.radius)));
+      region_.push_back(base_.inside(base_.add_spindle_torus(torus->a, torus->b, torus->radius)));
+    } else {
+      const bool globe_first = globe.radius <= pick.radius;
+      const Ball& first = globe_first ? globe : pick;
+      const Ball& second = globe_first ? pick : globe;
+      region_.push_back(base_.inside(base_.add_ball(first.centre, first.radius)));
+      // The larger ball only when it cuts the smaller (in 85% of the problems the picking
+      // ball lies inside the globe): a redundant sphere is a surface the solver tests on
+      // its boxes and may count in its leaves' active sets. The margin covers the rounding
+      // of the test, so the region is the same either way.
+      if (!(dist(first.centre.data(), second.centre.data()) + first.radius < second.radius * (1 - 1e-9)))
+        region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
+    }
+  };
+  // A tet next to the boundary is often emptied by the diametral balls or facet planes
+  // of its own subfacets and subsegments (a third of the README example's placements):
+  // the boundary's constraints of the tet alone decide that before the members are
+  // gathered. The problem then holds the tet's vertices, the balls and those
+  // constraints -- still a problem the solver finds empty -- and the full gathering
+  // would have flagged it too (the tet is a member, and emptiness only accumulates).
+  if (boundary) {
+    std::vector<VertexId> own(t.v.begin(), t.v.end());
+    std::sort(own.begin(), own.end());
+    std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> own_faces;
+    const VertexId* v = mesh.vertices(t.tet);
+    for (int f = 0; f < 4; ++f) {
+      std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
+      std::sort(key.begin(), key.end());
+      own_faces.push_back({key, std::array<TetId, 2>{t.tet, core::tet_of(mesh.neighbors(t.tet)[f])}});
+    }
+    add_sites_and_balls(own);
+    const std::vector<TetId> alone{t.tet};
+    if (add_boundary_constraints(mesh, *boundary, alone, own_faces, [&](TetId u) { return boundary->in_domain(u); }, pick,
+                                 globe, base_, region_)) {
+      empty_ = true;
+      return;
+    }
+    base_ = solver::Problem();
+    region_.clear();
+    sites_.clear();
+  }
+
   // Circumballs of the tets looked at, each looked up once (the member search and the
   // faces' test below both need them): the engine's when it has them (it computed every
   // domain tet's at its creation: computing them again was 2% of a refinement), else
@@ -581,33 +638,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     }
     return any_meets && !all_contain;
   };
-  // The sigma-independent part of every problem, in the order problem() appends to it:
-  // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
-  base_.reserve(site.size(), 2 + 16, 3 + 16);  // 16: a guess at the boundary's constraints
-  if (objective == PlacementObjective::Distance)
-    for (VertexId v : site) {
-      const double* p = mesh.point(v);
-      base_.add_site({p[0], p[1], p[2]});
-    }
-  else
-    for (VertexId v : site) sites_.push_back({mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]});
-  // The smaller ball first: the solver's branch and bound starts from the first ball of
-  // the conjunction.
-  if (torus) {
-    region_.push_back(base_.inside(base_.add_ball(pick.centre, pick.radius)));
-    region_.push_back(base_.inside(base_.add_spindle_torus(torus->a, torus->b, torus->radius)));
-  } else {
-    const bool globe_first = globe.radius <= pick.radius;
-    const Ball& first = globe_first ? globe : pick;
-    const Ball& second = globe_first ? pick : globe;
-    region_.push_back(base_.inside(base_.add_ball(first.centre, first.radius)));
-    // The larger ball only when it cuts the smaller (in 85% of the problems the picking
-    // ball lies inside the globe): a redundant sphere is a surface the solver tests on
-    // its boxes and may count in its leaves' active sets. The margin covers the rounding
-    // of the test, so the region is the same either way.
-    if (!(dist(first.centre.data(), second.centre.data()) + first.radius < second.radius * (1 - 1e-9)))
-      region_.push_back(base_.inside(base_.add_ball(second.centre, second.radius)));
-  }
+  add_sites_and_balls(site);
   if (boundary) {
     empty_ = add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
   }
