@@ -183,6 +183,7 @@ class DomainView final : public BoundaryView {
   DomainView(const Delaunay& m, const detail::Domain& d) : m_(m), d_(d) {}
   bool in_domain(TetId t) const override { return d_.domain_tet(m_, t); }
   bool subsegment(VertexId a, VertexId b) const override { return d_.subsegment(a, b) >= 0; }
+  bool on_boundary(VertexId v) const override { return d_.on_boundary(v); }
   int facet_of(const VertexId* v) const override { return d_.common_facet(v, 3); }
   void facet_plane(int f, std::array<double, 3>& n, double& d) const override {
     const auto& p = d_.facet_plane(f);
@@ -380,8 +381,12 @@ class Engine {
     };
     for (TetId c : cavity_) {
       const VertexId* v = m_.vertices(c);
+      // A subfacet has three boundary vertices, a subsegment two: most cavity tets have
+      // fewer (a ghost vertex counts as none).
+      const int nb = boundary_vertices(v);
+      if (nb < 2) continue;
       const bool in_domain = domain_.domain_tet(m_, c);
-      for (int f = 0; f < 4; ++f) {
+      for (int f = 0; f < 4 && nb >= 3; ++f) {
         const TetId u = core::tet_of(m_.neighbors(c)[f]);
         // The subfacet between a domain tet and a ghost or flat one, seen from either.
         if (in_domain ? !domain_.boundary_face(m_, c, f) : !domain_.domain_tet(m_, u)) continue;
@@ -398,6 +403,13 @@ class Engine {
         if (first_time(k) && detail::in_diametral_ball(m_.point(a), m_.point(b), x)) segs.push_back(k);
       }
     }
+  }
+
+  // How many of a tet's vertices lie on the boundary (a ghost vertex does not).
+  int boundary_vertices(const VertexId* v) const {
+    int n = 0;
+    for (int i = 0; i < 4; ++i) n += v[i] != kGhost && domain_.on_boundary(v[i]);
+    return n;
   }
 
   // The subfacet a point outside the domain is nearest to (by the distance to its
@@ -626,7 +638,9 @@ class Engine {
       if (!domain_.domain_tet(m_, t)) continue;
       consider(t);
       const VertexId* v = m_.vertices(t);
-      for (int f = 0; f < 4; ++f) {
+      const int nb = boundary_vertices(v);  // as in encroached()
+      if (nb < 2) continue;
+      for (int f = 0; f < 4 && nb >= 3; ++f) {
         if (!domain_.boundary_face(m_, t, f)) continue;
         const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], c = v[core::kFacetVertex[f][2]];
         if (detail::in_diametral_ball(m_.point(a), m_.point(b), m_.point(c), m_.point(v[f])))

@@ -126,6 +126,8 @@ bool add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
              dist(centre.data(), globe.centre.data()) + globe.radius < hold;
   };
   for (const auto& [key, sides] : faces) {
+    // (A subfacet's vertices are on the boundary: most faces fail that cheaper test.)
+    if (!boundary.on_boundary(key[0]) || !boundary.on_boundary(key[1]) || !boundary.on_boundary(key[2])) continue;
     if (in_domain(sides[0]) == in_domain(sides[1])) continue;
     const double *a = mesh.point(key[0]), *b = mesh.point(key[1]), *c = mesh.point(key[2]);
     const int f = boundary.facet_of(key.data());
@@ -145,6 +147,9 @@ bool add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
   std::vector<std::pair<VertexId, VertexId>> segs;
   for (TetId t : members) {
     const VertexId* v = mesh.vertices(t);
+    int on = 0;  // a subsegment's two vertices are on the boundary
+    for (int i = 0; i < 4; ++i) on += boundary.on_boundary(v[i]);
+    if (on < 2) continue;
     for (const auto& e : kTetEdges) {
       const VertexId p = std::min(v[e[0]], v[e[1]]), q = std::max(v[e[0]], v[e[1]]);
       if (!boundary.subsegment(p, q)) continue;

@@ -41,6 +41,9 @@ class BoundaryView {
   virtual bool in_domain(core::TetId t) const = 0;
   // ab is a subsegment. O(1) expected.
   virtual bool subsegment(core::VertexId a, core::VertexId b) const = 0;
+  // False only for a vertex on no subfacet and no subsegment (a cheap prefilter for
+  // the tests above; the default, true, is always correct). O(1).
+  virtual bool on_boundary(core::VertexId) const { return true; }
   // The input facet the subfacet with vertices v[0..2] lies on, or -1. O(1).
   virtual int facet_of(const core::VertexId* v) const = 0;
   // Facet f's plane as an outward normal n (unit, rounded) and offset d: the domain is
