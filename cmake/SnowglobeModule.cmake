@@ -17,9 +17,13 @@ endfunction()
 
 # Floating-point rules every target that evaluates predicates obeys: no contraction of
 # a*b+c into an FMA, no excess precision, no value-changing optimisations.
+# -fno-math-errno changes no value: std::sqrt becomes the one correctly rounded
+# instruction without a call for errno's sake (no code reads errno, and nothing changes
+# the rounding mode, which a sqrt freed of its errno side effect could be moved across).
+# README example: 1.1% fewer instructions, the same mesh.
 function(snowglobe_strict_fp target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -ffp-contract=off -fno-fast-math)
+    target_compile_options(${target} PRIVATE -ffp-contract=off -fno-fast-math -fno-math-errno)
     # x87 excess precision: 32-bit x86 must evaluate doubles in SSE2 registers
     # (x86-64 always does; predicates/ static_asserts FLT_EVAL_METHOD == 0).
     if(CMAKE_SYSTEM_PROCESSOR MATCHES "i.86")
