@@ -23,6 +23,7 @@ using core::VertexId;
 struct Circumball {
   double c[3], r;
   bool valid;
+  bool ball_known;        // c, r and valid are set (computed on first use)
   bool member;            // the tet is one of the problem's members
   std::int8_t in_domain;  // BoundaryView::in_domain, once asked (-1: not yet)
 };
@@ -533,13 +534,22 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     b.valid = circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), b.c);
     if (b.valid) b.r = dist(b.c, mesh.point(v[0]));
   };
-  auto circumball = [&](TetId u) -> Circumball& {
+  // The entry of u, its ball not necessarily known (a flat boundary tet's is seldom
+  // needed, and often takes exact arithmetic: four nearly coplanar points).
+  auto entry_of = [&](TetId u) -> Circumball& {
     auto [entry, fresh] = circumballs.find_or_add(u);
     if (fresh) {
-      Circumball& b = *entry;
+      entry->ball_known = false;
+      entry->member = false;
+      entry->in_domain = -1;
+    }
+    return *entry;
+  };
+  // b: u's entry, its ball filled in if not yet known.
+  auto ensure_ball = [&](TetId u, Circumball& b) -> Circumball& {
+    if (!b.ball_known) {
+      b.ball_known = true;
       b.valid = false;
-      b.member = false;
-      b.in_domain = -1;
       if (!mesh.is_ghost(u)) {
         const CachedCircumball* cached = cache && u < cache->size() ? &(*cache)[u] : nullptr;
         if (cached && !std::isnan((*cached)[3])) {
@@ -557,15 +567,16 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
         }
       }
     }
-    return *entry;
+    return b;
   };
+  auto circumball = [&](TetId u) -> Circumball& { return ensure_ball(u, entry_of(u)); };
   // BoundaryView::in_domain, asked once per tet (the member search and the boundary's
   // constraints both need it). Only with a boundary.
   auto cached_in_domain = [&](TetId u, Circumball& b) {  // b: u's entry
     if (b.in_domain < 0) b.in_domain = boundary->in_domain(u) ? 1 : 0;
     return b.in_domain == 1;
   };
-  auto in_domain = [&](TetId u) { return cached_in_domain(u, circumball(u)); };
+  auto in_domain = [&](TetId u) { return cached_in_domain(u, entry_of(u)); };
   // The tets whose circumballs meet both balls: a face-connected set containing t.
   std::vector<TetId> members{t.tet}, stack{t.tet};
   circumball(t.tet).member = true;
@@ -575,14 +586,14 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     for (int f = 0; f < 4; ++f) {
       const TetId u = core::tet_of(mesh.neighbors(c)[f]);
       if (circumballs.contains(u)) continue;  // seen
-      Circumball& b = circumball(u);
-      if (!b.valid) continue;
+      Circumball& b = entry_of(u);
       // Flat boundary tets (domain.hpp) are left out like ghosts: four nearly coplanar
       // points have a circumball of any size rounding gives them -- often one meeting
       // everything, and the search then crossed every flat tet of a facet (about 350 of
       // 380 members on the hull of a mechanical part). Their vertices belong to the
-      // domain tets beside them too.
+      // domain tets beside them too. (Tested first: their circumballs are not needed.)
       if (boundary && !cached_in_domain(u, b)) continue;
+      if (!ensure_ball(u, b).valid) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
         continue;
       b.member = true;
@@ -616,7 +627,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       }
     for (int f = 0; f < 4; ++f) {
       const TetId u = core::tet_of(mesh.neighbors(c)[f]);
-      if (u < c && circumball(u).member) continue;  // u's copy of the face
+      if (u < c && entry_of(u).member) continue;  // u's copy of the face
       std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
       std::sort(key.begin(), key.end());
       faces.push_back({key, std::array<TetId, 2>{c, u}});
@@ -651,11 +662,12 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   // Each potential sliver facet's forbidden region, computed with params.sigma_bar: only
   // the slab's half-width depends on sigma_bar, and problem() recomputes it.
   for (const auto& [key, sides] : faces) {
-    if (!can_bound_cavity(sides)) {
+    // (The slab test first: it needs no circumball, and drops most faces.)
+    if (slab_misses(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), sigma_cap_, pick)) {
       ++cavity_dropped_;
       continue;
     }
-    if (slab_misses(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), sigma_cap_, pick)) {
+    if (!can_bound_cavity(sides)) {
       ++cavity_dropped_;
       continue;
     }
