@@ -112,22 +112,64 @@ bool in_diametral_ball(const double* a, const double* b, const double* c, const 
   return triangle_form<Rational>(a, b, c, p, lift_rational) < 0;
 }
 
+// Coordinate j of the point of line ab whose coordinate k is x: the double c with
+// (b_k - a_k)(c - a_j) = (x - a_k)(b_j - a_j) exactly, if there is one. Its estimate
+// c0 = a_j + (x - a_k)(b_j - a_j) / (b_k - a_k) in doubles is off by at most
+// 5.02u |P| + 1.01u |c0| (P the quotient, five roundings; u = 2^-53), and every double
+// in that window is tried with the exact orient2d of the points projected on (k, j).
+// 1: found (in c); 0: there is none; -1: the window holds too many doubles (the
+// estimate cancelled), or leaves the predicates' range -- the caller decides exactly.
+int line_coordinate(const double* a, const double* b, int k, int j, double x, double& c) {
+  constexpr double u = 0x1p-53;
+  constexpr int kMaxTries = 16;
+  const double P = (x - a[k]) * (b[j] - a[j]) / (b[k] - a[k]);
+  const double c0 = a[j] + P;
+  const double E = (5.1 * u * std::fabs(P) + 1.1 * u * std::fabs(c0)) * 1.01;
+  const double lo = c0 - E * 1.01, hi = c0 + E * 1.01;
+  auto admissible = [](double y) { return y == 0 || (std::fabs(y) >= 0x1p-130 && std::fabs(y) <= 0x1p+170); };
+  if (!std::isfinite(c0) || !admissible(x) || !admissible(lo) || !admissible(hi) || (lo < 0 && hi > 0)) return -1;
+  const double A[2] = {a[k], a[j]}, B[2] = {b[k], b[j]};
+  auto on_line = [&](double y) {
+    const double C[2] = {x, y};
+    return predicates::orient2d(A, B, C) == predicates::Sign::Zero;
+  };
+  int tries = 0;
+  for (double y = c0; y >= lo; y = std::nextafter(y, -INFINITY)) {
+    if (++tries > kMaxTries) return -1;
+    if (on_line(y)) return c = y, 1;
+  }
+  for (double y = std::nextafter(c0, INFINITY); y <= hi; y = std::nextafter(y, INFINITY)) {
+    if (++tries > kMaxTries) return -1;
+    if (on_line(y)) return c = y, 1;
+  }
+  return 0;
+}
+
 bool snap_to_line(const double* a, const double* b, P3& p) {
   if (predicates::collinear(a, b, p.data())) return true;
-  // Parametrise by the coordinate along which ab moves most; the others follow exactly.
+  // Parametrise by the coordinate along which ab moves most; the others follow exactly
+  // (a double when line_coordinate finds one, in rationals when it cannot tell: the
+  // rational search alone was 6% of refining the knot hull, and finds the same point).
   const P3 d = sub(b, a);
   int k = 0;
   for (int i = 1; i < 3; ++i)
     if (std::fabs(d[i]) > std::fabs(d[k])) k = i;
-  const RV rd = rsub(b, a);
   for (int i = 0; i < 2 * kSnapUlps + 1; ++i) {
     const double xk = step_ulps(p[k], offset(i));
-    const Rational t = (to_rational(xk) - to_rational(a[k])) / rd[k];
     P3 q;
     q[k] = xk;
     bool ok = true;
-    for (int j = 0; j < 3 && ok; ++j)
-      if (j != k) ok = exact_double(to_rational(a[j]) + t * rd[j], q[j]);
+    for (int j = 0; j < 3 && ok; ++j) {
+      if (j == k) continue;
+      const int found = line_coordinate(a, b, k, j, xk, q[j]);
+      if (found >= 0) {
+        ok = found == 1;
+      } else {
+        const RV rd = rsub(b, a);
+        const Rational t = (to_rational(xk) - to_rational(a[k])) / rd[k];
+        ok = exact_double(to_rational(a[j]) + t * rd[j], q[j]);
+      }
+    }
     if (ok && predicates::collinear(a, b, q.data())) {
       p = q;
       return true;

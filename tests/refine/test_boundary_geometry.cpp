@@ -247,3 +247,89 @@ TEST(BoundaryGeometry, SnapToPlaneEqualsThePlainSearch) {
   EXPECT_GT(found, cases / 10);
   EXPECT_LT(found, cases);
 }
+
+namespace {
+// The window search of snap_to_line written plainly: along the coordinate k in which
+// ab moves most (by the rounded differences), offsets 0, 1, -1, ..., 4, -4 ulps, the
+// other two solved exactly; the first point that is a double on the line.
+bool oracle_snap_line(const double* a, const double* b, std::array<double, 3>& p) {
+  const R3 A = lift(a), d = sub(lift(b), A);
+  auto is_zero = [&](const R3& q) {  // q - a parallel to d
+    const R3 e = sub(q, A);
+    return e[0] * d[1] - e[1] * d[0] == 0 && e[1] * d[2] - e[2] * d[1] == 0 && e[0] * d[2] - e[2] * d[0] == 0;
+  };
+  if (is_zero(lift(p.data()))) return true;
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::fabs(b[i] - a[i]) > std::fabs(b[k] - a[k])) k = i;
+  auto step = [](double x, int o) {
+    if (x == 0) return x;
+    for (; o > 0; --o) x = std::nextafter(x, INFINITY);
+    for (; o < 0; ++o) x = std::nextafter(x, -INFINITY);
+    return x;
+  };
+  auto off = [](int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); };
+  for (int i = 0; i <= 8; ++i) {
+    std::array<double, 3> q;
+    q[static_cast<std::size_t>(k)] = step(p[static_cast<std::size_t>(k)], off(i));
+    const Rational t = (to_rational(q[static_cast<std::size_t>(k)]) - A[static_cast<std::size_t>(k)]) / d[static_cast<std::size_t>(k)];
+    bool ok = true;
+    for (int j = 0; j < 3 && ok; ++j) {
+      if (j == k) continue;
+      const Rational x = A[static_cast<std::size_t>(j)] + t * d[static_cast<std::size_t>(j)];
+      const double y = snowglobe::solver::to_double(x);
+      ok = std::isfinite(y) && to_rational(y) == x;
+      q[static_cast<std::size_t>(j)] = y;
+    }
+    if (ok) {
+      p = q;
+      return true;
+    }
+  }
+  return false;
+}
+}  // namespace
+
+// snap_to_line estimates each coordinate in doubles and tries the doubles of its error
+// window with an exact predicate, falling back to rationals when the window is wide: it
+// must find exactly the point the plain rational search finds. Segments in general
+// position, axis-parallel and in a coordinate plane, crossing 0 (the estimate cancels:
+// the fallback), with a midpoint on a coordinate plane (the window holds 0: the
+// fallback), at scales 1e-3..1e3; points that are midpoints (a double solution
+// often exists), thirds, and random points nearby.
+TEST(BoundaryGeometry, SnapToLineEqualsThePlainSearch) {
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(33));
+  int found = 0, cases = 0;
+  for (int t = 0; t < 6000; ++t) {
+    const double scale = std::pow(10.0, rng.uniform(-3, 3));
+    double a[3], b[3];
+    for (int k = 0; k < 3; ++k) a[k] = scale * rng.uniform(-1, 1), b[k] = scale * rng.uniform(-1, 1);
+    if (t % 4 == 1) b[1] = a[1], b[2] = a[2];  // axis-parallel
+    if (t % 4 == 2) b[2] = a[2];               // in a coordinate plane
+    if (t % 7 == 3)
+      for (int k = 0; k < 3; ++k) b[k] = -a[k] * rng.uniform(0.5, 2);  // through (near) 0
+    if (t % 11 == 5) b[(t / 11) % 3] = -a[(t / 11) % 3];  // the midpoint has a coordinate 0
+    std::array<double, 3> p;
+    const int kind = t % 3;
+    for (int k = 0; k < 3; ++k)
+      p[static_cast<std::size_t>(k)] = kind == 0 ? 0.5 * (a[k] + b[k])
+                                                 : (kind == 1 ? a[k] + (b[k] - a[k]) / 3 : a[k] + scale * rng.uniform(-1e-6, 1e-6));
+    if (t % 11 == 5)  // next to the midpoint with the 0 (kept: no subnormal), not on the line
+      for (int k = 0; k < 3; ++k) {
+        const double m = 0.5 * (a[k] + b[k]);
+        p[static_cast<std::size_t>(k)] = m == 0 ? 0.0 : std::nextafter(m, INFINITY);
+      }
+    std::array<double, 3> mine = p, theirs = p;
+    const bool ok = snowglobe::refine::detail::snap_to_line(a, b, mine);
+    const bool ok2 = oracle_snap_line(a, b, theirs);
+    ++cases;
+    found += ok;
+    EXPECT_EQ(ok, ok2) << "case " << t;
+    if (ok && ok2) {
+      EXPECT_EQ(mine, theirs) << "case " << t;
+    }
+  }
+  std::printf("%d of %d points snapped onto their line\n", found, cases);
+  EXPECT_GT(found, cases / 10);
+  EXPECT_LT(found, cases);
+}
