@@ -593,6 +593,7 @@ class Engine {
     for (TetId c : cavity_) {
       if (m_.is_ghost(c)) continue;
       const VertexId* v = m_.vertices(c);
+      if (boundary_vertices(v) < 2) continue;
       for (const auto& e : kTetEdges)
         if (domain_.subsegment(v[e[0]], v[e[1]]) >= 0) at_risk_.push_back(seg_key(v[e[0]], v[e[1]]));
     }
@@ -608,8 +609,21 @@ class Engine {
     domain_.add_vertex(r.vertex, feature);
     pushed_min_ = kInf;
     examine(m_.last_new_tets());
+    // A cavity edge survives the insertion iff a new tet has it (it lay on a face of the
+    // cavity's boundary, which a new tet now has): cheaper than looking for it around
+    // its vertex, which on a surface's hull has dozens of tets, flat ones included.
+    const std::vector<TetId>& fresh = m_.last_new_tets();
+    auto survives = [&](const Key3& k) {
+      for (TetId t : fresh) {
+        const VertexId* v = m_.vertices(t);
+        bool a = false, b = false;
+        for (int i = 0; i < 4; ++i) a |= v[i] == k[0], b |= v[i] == k[1];
+        if (a && b) return true;
+      }
+      return false;
+    };
     for (const Key3& k : at_risk_)
-      if (domain_.subsegment(k[0], k[1]) >= 0 && edge_tet(k[0], k[1]) == kNone) segments_.push_back({k, true});
+      if (domain_.subsegment(k[0], k[1]) >= 0 && !survives(k)) segments_.push_back({k, true});
     if (log_) {
       ev.key = key;
       ev.point = x;
