@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>
+
+#include <gmp.h>
 
 #include <snowglobe/predicates/orient.hpp>
 #include <snowglobe/solver/number.hpp>
@@ -178,65 +182,152 @@ bool snap_to_line(const double* a, const double* b, P3& p) {
   return false;
 }
 
+namespace {
+// Integers of the plane search, kept per thread (GMP integers allocate; rationals also
+// reduce by a gcd at every operation, which was most of the search's time).
+struct PlaneScratch {
+  static constexpr int kWindow = 2 * kSnapUlps + 1;
+  mpz_t A[3], U[3], V[3], N[3], D, m, t, r1[kWindow], r2[kWindow], rd, R;
+  PlaneScratch() {
+    for (int k = 0; k < 3; ++k) mpz_inits(A[k], U[k], V[k], N[k], nullptr);
+    mpz_inits(D, m, t, rd, R, nullptr);
+    for (int i = 0; i < kWindow; ++i) mpz_inits(r1[i], r2[i], nullptr);
+  }
+  ~PlaneScratch() {
+    for (int k = 0; k < 3; ++k) mpz_clears(A[k], U[k], V[k], N[k], nullptr);
+    mpz_clears(D, m, t, rd, R, nullptr);
+    for (int i = 0; i < kWindow; ++i) mpz_clears(r1[i], r2[i], nullptr);
+  }
+  PlaneScratch(const PlaneScratch&) = delete;
+  PlaneScratch& operator=(const PlaneScratch&) = delete;
+};
+
+// x = X 2^E with X an integer of at most 53 bits (x finite; 0 has X = 0).
+void split_double(double x, std::int64_t& X, int& E) {
+  if (x == 0) {
+    X = 0, E = std::numeric_limits<int>::max();
+    return;
+  }
+  int e;
+  const double f = std::frexp(x, &e);  // x = f 2^e, |f| in [1/2, 1)
+  X = static_cast<std::int64_t>(std::ldexp(f, 53));
+  E = e - 53;
+}
+// out = x 2^-e0 (an integer: e0 is at most x's exponent E).
+void scaled(mpz_t out, double x, int e0) {
+  std::int64_t X;
+  int E;
+  split_double(x, X, E);
+  mpz_set_si(out, static_cast<long>(X));
+  if (X != 0) mpz_mul_2exp(out, out, static_cast<mp_bitcnt_t>(E - e0));
+}
+}  // namespace
+
 bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
   if (predicates::orient3d(a, b, c, p.data()) == predicates::Sign::Zero) return true;
   // Solve the plane equation for the coordinate with the largest normal component,
   // trying the other two at small ulp offsets.
-  const P3 n = cross(sub(b, a), sub(c, a));
+  const P3 nd = cross(sub(b, a), sub(c, a));
   int k = 0;
   for (int i = 1; i < 3; ++i)
-    if (std::fabs(n[i]) > std::fabs(n[k])) k = i;
+    if (std::fabs(nd[i]) > std::fabs(nd[k])) k = i;
   const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-  const RV rn = cross(rsub(b, a), rsub(c, a));
-  const RV ra = {to_rational(a[0]), to_rational(a[1]), to_rational(a[2])};
-  const Rational d = dot(rn, ra);
+  constexpr int W = PlaneScratch::kWindow;
+  double v1[W], v2[W];
+  for (int i = 0; i < W; ++i) v1[i] = step_ulps(p[i1], offset(i)), v2[i] = step_ulps(p[i2], offset(i));
+  // Every double involved is an integer times 2^e0 (e0 the least exponent among them):
+  // in those units the normal N = (B - A) x (C - A), D = N.A and, for a try (q1, q2),
+  // R = D - N1 Q1 - N2 Q2 are integers, and xk = (R / Nk) 2^e0 -- a candidate double
+  // only if the odd part m of Nk divides R. Residues modulo m decide that for every
+  // try; the division is done only for those that pass. (Exactly the tries, order and
+  // answer of the search in rationals it replaces.)
+  int e0 = std::numeric_limits<int>::max();
+  auto lower = [&](double x) {
+    std::int64_t X;
+    int E;
+    split_double(x, X, E);
+    e0 = std::min(e0, E);
+  };
+  for (int q = 0; q < 3; ++q) lower(a[q]), lower(b[q]), lower(c[q]);
+  for (int i = 0; i < W; ++i) lower(v1[i]), lower(v2[i]);
+  if (e0 == std::numeric_limits<int>::max()) e0 = 0;  // every coordinate 0
+  thread_local PlaneScratch z;
+  for (int q = 0; q < 3; ++q) {
+    scaled(z.A[q], a[q], e0);
+    scaled(z.U[q], b[q], e0);
+    mpz_sub(z.U[q], z.U[q], z.A[q]);
+    scaled(z.V[q], c[q], e0);
+    mpz_sub(z.V[q], z.V[q], z.A[q]);
+  }
+  for (int q = 0; q < 3; ++q) {  // N = U x V
+    const int r = (q + 1) % 3, s = (q + 2) % 3;
+    mpz_mul(z.N[q], z.U[r], z.V[s]);
+    mpz_mul(z.t, z.U[s], z.V[r]);
+    mpz_sub(z.N[q], z.N[q], z.t);
+  }
+  if (mpz_sgn(z.N[k]) == 0) return false;  // (a degenerate triangle)
+  mpz_mul(z.D, z.N[0], z.A[0]);
+  mpz_addmul(z.D, z.N[1], z.A[1]);
+  mpz_addmul(z.D, z.N[2], z.A[2]);
+  mpz_abs(z.m, z.N[k]);
+  mpz_tdiv_q_2exp(z.m, z.m, mpz_scan1(z.m, 0));
   // A coordinate whose normal component is 0 does not change xk: it stays put (the
   // offsets the loops would try for it repeat the same xk; the first success has offset
   // 0 there anyway). Planes through an axis are common in mechanical parts.
-  const int max_i = rn[i1] == 0 ? 0 : 2 * kSnapUlps, max_j = rn[i2] == 0 ? 0 : 2 * kSnapUlps;
-  double v1[2 * kSnapUlps + 1], v2[2 * kSnapUlps + 1];
-  for (int i = 0; i <= max_i; ++i) v1[i] = step_ulps(p[i1], offset(i));
-  for (int j = 0; j <= max_j; ++j) v2[j] = step_ulps(p[i2], offset(j));
-  // xk = (d - n1 x1 - n2 x2) / nk is dyadic (a double candidate) only if the odd part m
-  // of nk's numerator divides d - n1 x1 - n2 x2 scaled to an integer: residues modulo m
-  // rule out most tries before their rational division (for a plane in general
-  // position all of them; the search was 28% of refining the knot hull).
-  using boost::multiprecision::mpz_int;
-  mpz_int m = abs(mpz_int(boost::multiprecision::numerator(rn[k])));
-  m >>= static_cast<unsigned>(boost::multiprecision::lsb(m));
-  mpz_int rd, r1[2 * kSnapUlps + 1], r2[2 * kSnapUlps + 1];
-  if (m != 1) {
-    // Every term times 2^S is an integer for S the largest denominator exponent.
-    std::vector<Rational> terms{d};
-    for (int i = 0; i <= max_i; ++i) terms.push_back(rn[i1] * to_rational(v1[i]));
-    for (int j = 0; j <= max_j; ++j) terms.push_back(rn[i2] * to_rational(v2[j]));
-    unsigned S = 0;
-    for (const Rational& t : terms)
-      S = std::max(S, static_cast<unsigned>(boost::multiprecision::msb(mpz_int(boost::multiprecision::denominator(t)))));
-    auto residue = [&](const Rational& t) {
-      const mpz_int scaled = mpz_int(boost::multiprecision::numerator(t)) << (S - static_cast<unsigned>(boost::multiprecision::msb(
-                                                                                mpz_int(boost::multiprecision::denominator(t)))));
-      mpz_int r = scaled % m;
-      if (r < 0) r += m;
-      return r;
-    };
-    rd = residue(terms[0]);
-    for (int i = 0; i <= max_i; ++i) r1[i] = residue(terms[static_cast<std::size_t>(1 + i)]);
-    for (int j = 0; j <= max_j; ++j) r2[j] = residue(terms[static_cast<std::size_t>(2 + max_i + j)]);
+  const int max_i = mpz_sgn(z.N[i1]) == 0 ? 0 : 2 * kSnapUlps, max_j = mpz_sgn(z.N[i2]) == 0 ? 0 : 2 * kSnapUlps;
+  const bool filter = mpz_cmp_ui(z.m, 1) != 0;
+  if (filter) {
+    mpz_mod(z.rd, z.D, z.m);
+    for (int i = 0; i <= max_i; ++i) {
+      scaled(z.t, v1[i], e0);
+      mpz_mul(z.r1[i], z.N[i1], z.t);
+      mpz_mod(z.r1[i], z.r1[i], z.m);
+    }
+    for (int j = 0; j <= max_j; ++j) {
+      scaled(z.t, v2[j], e0);
+      mpz_mul(z.r2[j], z.N[i2], z.t);
+      mpz_mod(z.r2[j], z.r2[j], z.m);
+    }
   }
   for (int s = 0; s <= 2 * kSnapUlps; ++s)  // by growing L1 distance of the offsets
     for (int i = 0; i <= max_i; ++i)
       for (int j = 0; j <= max_j; ++j) {
         if (i + j != s) continue;
-        if (m != 1) {
-          mpz_int r = rd - r1[i] - r2[j];
-          if (r % m != 0) continue;
+        if (filter) {
+          // rd = r1 + r2 (mod m), with 0 <= r1 + r2 < 2m.
+          mpz_add(z.t, z.r1[i], z.r2[j]);
+          if (mpz_cmp(z.t, z.rd) != 0) {
+            mpz_sub(z.t, z.t, z.m);
+            if (mpz_cmp(z.t, z.rd) != 0) continue;
+          }
         }
         P3 q;
         q[i1] = v1[i];
         q[i2] = v2[j];
-        const Rational xk = (d - rn[i1] * to_rational(q[i1]) - rn[i2] * to_rational(q[i2])) / rn[k];
-        if (!exact_double(xk, q[k])) continue;
+        // R = D - N1 Q1 - N2 Q2; xk = R / Nk 2^e0 must be a double.
+        mpz_set(z.R, z.D);
+        scaled(z.t, q[i1], e0);
+        mpz_submul(z.R, z.N[i1], z.t);
+        scaled(z.t, q[i2], e0);
+        mpz_submul(z.R, z.N[i2], z.t);
+        if (!mpz_divisible_p(z.R, z.m)) continue;
+        // Nk = +-m 2^t2, so xk = +-(R / m) 2^(e0 - t2): a double iff the odd part of
+        // R / m has at most 53 bits (and it is in range).
+        mpz_divexact(z.R, z.R, z.m);
+        if (mpz_sgn(z.N[k]) < 0) mpz_neg(z.R, z.R);
+        double xk = 0;
+        if (mpz_sgn(z.R) != 0) {
+          const mp_bitcnt_t low = mpz_scan1(z.R, 0);
+          mpz_tdiv_q_2exp(z.t, z.R, low);  // (exact: the low bits are 0)
+          if (mpz_sizeinbase(z.t, 2) > 53) continue;
+          const long e = static_cast<long>(e0) - static_cast<long>(mpz_scan1(z.N[k], 0)) + static_cast<long>(low);
+          // An integer below 2^53 times a power of two is exactly that double when it
+          // is a normal one. (A subnormal solution is not taken: the mesh would round
+          // it to 0, off the plane.)
+          xk = std::ldexp(mpz_get_d(z.t), static_cast<int>(std::clamp<long>(e, -3000, 3000)));
+          if (!std::isfinite(xk) || std::fabs(xk) < std::numeric_limits<double>::min()) continue;
+        }
+        q[k] = xk;
         if (predicates::orient3d(a, b, c, q.data()) == predicates::Sign::Zero) {
           p = q;
           return true;
