@@ -495,7 +495,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     }
   };
   // A tet next to the boundary is often emptied by the diametral balls or facet planes
-  // of its own subfacets and subsegments (a third of the README example's placements):
+  // of its own subfacets and subsegments (829 of the README example's 5,080 placements):
   // the boundary's constraints of the tet alone decide that before the members are
   // gathered. The problem then holds the tet's vertices, the balls and those
   // constraints -- still a problem the solver finds empty -- and the full gathering

@@ -254,11 +254,11 @@ namespace {
 // other two solved exactly; the first point that is a double on the line.
 bool oracle_snap_line(const double* a, const double* b, std::array<double, 3>& p) {
   const R3 A = lift(a), d = sub(lift(b), A);
-  auto is_zero = [&](const R3& q) {  // q - a parallel to d
+  auto on_line = [&](const R3& q) {  // q - a parallel to d
     const R3 e = sub(q, A);
     return e[0] * d[1] - e[1] * d[0] == 0 && e[1] * d[2] - e[2] * d[1] == 0 && e[0] * d[2] - e[2] * d[0] == 0;
   };
-  if (is_zero(lift(p.data()))) return true;
+  if (on_line(lift(p.data()))) return true;
   int k = 0;
   for (int i = 1; i < 3; ++i)
     if (std::fabs(b[i] - a[i]) > std::fabs(b[k] - a[k])) k = i;
