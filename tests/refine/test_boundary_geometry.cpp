@@ -173,6 +173,15 @@ TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
 }
 
 namespace {
+// x moved by o ulps (0 stays), and the i-th offset of the snapping windows: 0, 1, -1, ...
+double step(double x, int o) {
+  if (x == 0) return x;
+  for (; o > 0; --o) x = std::nextafter(x, INFINITY);
+  for (; o < 0; ++o) x = std::nextafter(x, -INFINITY);
+  return x;
+}
+int off(int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); }
+
 // The window search of snap_to_plane written plainly: offsets 0, 1, -1, ..., 4, -4 ulps
 // on the two coordinates with the smaller normal components, by growing L1 distance,
 // the third solved exactly; the first that is a double on the plane.
@@ -184,13 +193,6 @@ bool oracle_snap(const double* a, const double* b, const double* c, std::array<d
   for (int i = 1; i < 3; ++i)
     if (abs(n[i]) > abs(n[k])) k = i;  // (the largest in rationals: ties as in doubles only by luck; see below)
   const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-  auto step = [](double x, int o) {
-    if (x == 0) return x;
-    for (; o > 0; --o) x = std::nextafter(x, INFINITY);
-    for (; o < 0; ++o) x = std::nextafter(x, -INFINITY);
-    return x;
-  };
-  auto off = [](int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); };
   const Rational dd = dot(n, A);
   for (int s = 0; s <= 8; ++s)
     for (int i = 0; i <= 8; ++i)
@@ -262,13 +264,6 @@ bool oracle_snap_line(const double* a, const double* b, std::array<double, 3>& p
   int k = 0;
   for (int i = 1; i < 3; ++i)
     if (std::fabs(b[i] - a[i]) > std::fabs(b[k] - a[k])) k = i;
-  auto step = [](double x, int o) {
-    if (x == 0) return x;
-    for (; o > 0; --o) x = std::nextafter(x, INFINITY);
-    for (; o < 0; ++o) x = std::nextafter(x, -INFINITY);
-    return x;
-  };
-  auto off = [](int i) { return (i % 2 == 1) ? (i + 1) / 2 : -(i / 2); };
   for (int i = 0; i <= 8; ++i) {
     std::array<double, 3> q;
     q[static_cast<std::size_t>(k)] = step(p[static_cast<std::size_t>(k)], off(i));
