@@ -1732,10 +1732,14 @@ class Enumerator {
       if (cmp > 0) {
         set_best(K, M, signs, static_cast<int>(b), score_i, x, completion);
       } else if (cmp == 0) {
+        // Equal optima: the lexicographically smallest point answers, so that the answer
+        // does not depend on the order the combinations are met in (branch and bound's
+        // boxes, the brute force's loops).
         const Exact& y = best_exact();
-        bool same = true;
-        for (std::size_t k = 0; k < 3 && same; ++k) same = sign_two_roots(x.X[k] - y.X[k], x.Y[k], x.D, -y.Y[k], y.D) == 0;
-        if (!same) best_.tie = true;  // the first combination keeps the optimum
+        int order = 0;
+        for (std::size_t k = 0; k < 3 && order == 0; ++k) order = sign_two_roots(x.X[k] - y.X[k], x.Y[k], x.D, -y.Y[k], y.D);
+        if (order < 0) set_best(K, M, signs, static_cast<int>(b), score_i, x, completion);
+        if (order != 0) best_.tie = true;
       }
     }
   }

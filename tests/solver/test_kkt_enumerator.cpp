@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <thread>
 
@@ -129,6 +130,34 @@ TEST(KktEnumerator, BranchAndBoundOnTiesAndPlateaus) {
   EXPECT_FALSE(c.tie);
   std::printf("[ bnb      ] plateau: %llu boxes; centre: %llu boxes\n", static_cast<unsigned long long>(r.stats.boxes),
               static_cast<unsigned long long>(c.stats.boxes));
+}
+
+TEST(KktEnumerator, EqualOptimaAnswerTheSmallestPoint) {
+  // Two sites on the z axis in the cube [-1, 1]³ (inside a ball of radius 2, which
+  // bounds it for the solvers): the farthest points are the four
+  // corners (+-1, +-1, 0) of the bisector plane, at distance sqrt 3. Every solver, for
+  // every order of the halfspaces, answers the lexicographically smallest, (-1, -1, 0).
+  const std::array<std::array<double, 4>, 6> faces{{{1, 0, 0, 1}, {-1, 0, 0, 1}, {0, 1, 0, 1}, {0, -1, 0, 1}, {0, 0, 1, 1}, {0, 0, -1, 1}}};
+  std::array<int, 6> order{0, 1, 2, 3, 4, 5};
+  int orders = 0;
+  do {
+    if (++orders % 37 != 1) continue;  // a spread of the 720 orders
+    ss::Problem p;
+    p.add_site({0, 0, 1});
+    p.add_site({0, 0, -1});
+    std::vector<int> in{p.inside(p.add_ball({0, 0, 0}, 2.0))};  // the solvers need a bounding ball
+    for (int f : order) {
+      const auto& h = faces[static_cast<std::size_t>(f)];
+      in.push_back(p.inside(p.add_halfspace({h[0], h[1], h[2]}, h[3])));
+    }
+    p.set_feasible_region(p.all_of(in));
+    for (const ss::SolverResult& r : {ss::solve_branch_and_bound(p), ss::solve_brute_force(p), ss::solve_pruned(p)}) {
+      ASSERT_EQ(r.status, Status::Optimal);
+      EXPECT_EQ(r.point, (ss::Vec3{-1, -1, 0}));
+      EXPECT_TRUE(r.tie);
+      EXPECT_NEAR(r.value_lo, std::sqrt(3.0), 1e-15);
+    }
+  } while (std::next_permutation(order.begin(), order.end()));
 }
 
 TEST(KktEnumerator, InfeasibleAndUnboundedProblems) {

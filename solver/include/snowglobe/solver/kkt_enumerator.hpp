@@ -80,7 +80,10 @@ struct SolverResult {
   double value_lo = 0, value_hi = 0;
   std::vector<int> active_sites;      // the active objective functions (sites or weighted planes)
   std::vector<int> active_primitives;
-  bool tie = false;              // another combination reached the same value at another point
+  // Another combination reached the same value at another point. Among equal optima
+  // (decided exactly) the lexicographically smallest point answers, whichever solver
+  // and whatever the order of the sites and primitives.
+  bool tie = false;
   // Whether point and value come from the exact optimum (rounded point, enclosure a few
   // ulps wide) rather than from the double intervals' enclosure of it.
   bool exact_answer = false;
