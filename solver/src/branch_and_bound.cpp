@@ -183,6 +183,63 @@ bool contract_to_halfspace(double* lo, double* hi, const double* n, double d) {
   return true;
 }
 
+// Shrinks the box [lo, hi] to a box that still holds every point whose squared distance
+// to each of the n points (X[i], Y[i], Z[i]) is at least lb: a slab of the box along a
+// face that lies wholly inside one ball |x - p|² < lb holds no such point. The slab
+// [lo_k, t] is inside the ball when its farthest points are, that is when the other two
+// axes' largest squares Mo leave r² = lb - Mo >= (lo_k - p_k)² and t <= p_k + r.
+// Every rounded quantity is pushed so that only certainly covered slabs go (the closed
+// complement of the balls stays whole). False when the whole box goes. O(n).
+bool contract_to_outside_balls(double* lo, double* hi, const double* X, const double* Y, const double* Z, std::size_t n,
+                               double lb) {
+  constexpr double u = 1.2e-16;  // unit roundoff, rounded up
+  const double lbm = lb * (1 - 8 * u);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {X[i], Y[i], Z[i]};
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = k == 0 ? 1 : 0, k2 = k == 2 ? 1 : 2;
+      auto far2 = [&](int j) {
+        const double a = lo[j] - p[j], b = hi[j] - p[j];
+        return std::max(a * a, b * b);
+      };
+      const double mo = (far2(k1) + far2(k2)) * (1 + 8 * u) + kAbs;
+      const double r2 = lbm - mo;
+      if (!(r2 > 0)) continue;
+      const double r = std::sqrt(r2) * (1 - 4 * u);
+      const double slack = (std::fabs(p[k]) + r) * (4 * u) + kAbs;
+      if (std::fabs(lo[k] - p[k]) * (1 + 4 * u) <= r) {
+        const double t = p[k] + r - slack;
+        if (t >= hi[k]) return false;
+        if (t > lo[k]) lo[k] = t;
+      }
+      if (std::fabs(hi[k] - p[k]) * (1 + 4 * u) <= r) {
+        const double t = p[k] - r + slack;
+        if (t <= lo[k]) return false;
+        if (t < hi[k]) hi[k] = t;
+      }
+    }
+  }
+  return true;
+}
+
+// The same for one literal of the second-order bound (box_bound.hpp).
+bool contract_to_literal(double* lo, double* hi, const BoxLiteral& l) {
+  // (The squared radii are rounded products: moved by far more than their rounding.)
+  switch (l.kind) {
+    case BoxLiteral::Kind::InsideBall:
+      return contract_to_ball(lo, hi, l.v, l.s * l.s * (1 + 1e-15));
+    case BoxLiteral::Kind::OutsideBall:
+      return contract_to_outside_balls(lo, hi, &l.v[0], &l.v[1], &l.v[2], 1, l.s * l.s * (1 - 1e-15));
+    case BoxLiteral::Kind::BelowPlane:
+      return contract_to_halfspace(lo, hi, l.v, l.s);
+    case BoxLiteral::Kind::AbovePlane: {
+      const double m[3] = {-l.v[0], -l.v[1], -l.v[2]};
+      return contract_to_halfspace(lo, hi, m, -l.s);
+    }
+  }
+  return true;
+}
+
 // Open-addressing set of packed active sets (std::unordered_set allocates per insert,
 // and a solve inserts every combination it enumerates).
 class PackedSet {
@@ -717,6 +774,17 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
       if (empty) continue;
     }
+    if (!planes) {
+      // Only points scoring at least the certain lower bound matter (below it is neither
+      // the optimum nor a tie): the box sheds the slabs that one site's ball of that
+      // radius covers. Near an optimum every box faces the active sites' balls: this
+      // cuts the boxes of a solve by a quarter (refinement problems) to two fifths
+      // (the bench's 60 sites).
+      const double lb = std::max(e.incumbent(), point_bound);
+      if (lb > 0 && !contract_to_outside_balls(box.lo, box.hi, site_x.data() + box.sites, site_y.data() + box.sites,
+                                               site_z.data() + box.sites, box.n_sites, lb))
+        continue;
+    }
     // The score bound first: a box it prunes needs no surface signs.
     double ub = INFINITY;
     const std::uint32_t ns = box.n_sites;
@@ -870,6 +938,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
           literals.push_back({kind, {pr.v[0], pr.v[1], pr.v[2]}, pr.s});
         }
       }
+      // Every feasible point of the box satisfies the literals: the box shrinks to them
+      // first (a box the forbidden regions' spheres cross is often half outside the
+      // ball its signs imply it is in).
+      bool gone = false;
+      for (std::size_t q = 0; q < literals.size() && !gone; ++q) gone = !contract_to_literal(box.lo, box.hi, literals[q]);
+      if (gone) continue;
       if (kept_sites + literals.size() >= 2) {
         ws.bound_x.resize(kept_sites);
         ws.bound_y.resize(kept_sites);
