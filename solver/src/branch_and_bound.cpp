@@ -196,27 +196,34 @@ bool contract_to_outside_balls(double* lo, double* hi, const double* X, const do
   const double lbm = lb * (1 - 8 * u);
   for (std::size_t i = 0; i < n; ++i) {
     const double p[3] = {X[i], Y[i], Z[i]};
+    double a[3], b[3], a2[3], b2[3], f[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = lo[k] - p[k], b[k] = hi[k] - p[k];
+      a2[k] = a[k] * a[k], b2[k] = b[k] * b[k];
+      f[k] = std::max(a2[k], b2[k]);
+    }
+    // A face inside the ball has its two far axes' squares below lb: most sites have no
+    // such face, and skip the per-axis work.
+    if ((f[0] + f[1] + f[2] - std::max({f[0], f[1], f[2]})) * (1 - 4 * u) >= lbm) continue;
     for (int k = 0; k < 3; ++k) {
       const int k1 = k == 0 ? 1 : 0, k2 = k == 2 ? 1 : 2;
-      auto far2 = [&](int j) {
-        const double a = lo[j] - p[j], b = hi[j] - p[j];
-        return std::max(a * a, b * b);
-      };
-      const double mo = (far2(k1) + far2(k2)) * (1 + 8 * u) + kAbs;
-      const double r2 = lbm - mo;
-      if (!(r2 > 0)) continue;
+      const double r2 = lbm - ((f[k1] + f[k2]) * (1 + 8 * u) + kAbs);
+      if (!(r2 > 0) || (a2[k] > r2 && b2[k] > r2)) continue;
       const double r = std::sqrt(r2) * (1 - 4 * u);
       const double slack = (std::fabs(p[k]) + r) * (4 * u) + kAbs;
-      if (std::fabs(lo[k] - p[k]) * (1 + 4 * u) <= r) {
+      if (std::fabs(a[k]) * (1 + 4 * u) <= r) {
         const double t = p[k] + r - slack;
         if (t >= hi[k]) return false;
         if (t > lo[k]) lo[k] = t;
       }
-      if (std::fabs(hi[k] - p[k]) * (1 + 4 * u) <= r) {
+      if (std::fabs(b[k]) * (1 + 4 * u) <= r) {
         const double t = p[k] - r + slack;
         if (t <= lo[k]) return false;
         if (t < hi[k]) hi[k] = t;
       }
+      a[k] = lo[k] - p[k], b[k] = hi[k] - p[k];
+      a2[k] = a[k] * a[k], b2[k] = b[k] * b[k];
+      f[k] = std::max(a2[k], b2[k]);
     }
   }
   return true;
