@@ -95,8 +95,8 @@ BoxBound BoxBounder::bound(const double lo[3], const double hi[3], const double*
   for (int k = 0; k < 4; ++k) bB[k] = rhs(B[k]);
   bool infeasible = false;
   std::vector<std::pair<std::size_t, double>>& certificate = certificate_;
+  double z[4] = {0, 0, 0, 0};
   for (int pivot = 0; pivot < kMaxPivots; ++pivot) {
-    double z[4];
     for (int j = 0; j < 4; ++j) z[j] = G[j][0] * bB[0] + G[j][1] * bB[1] + G[j][2] * bB[2] + G[j][3] * bB[3];
     // The most violated row (relative to its largest coefficient); a basis row holds
     // with equality.
@@ -202,6 +202,7 @@ BoxBound BoxBounder::bound(const double lo[3], const double hi[3], const double*
 
   BoxBound out;
   out.ub = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) out.x[k] = std::clamp(c[k] + z[k], lo[k], hi[k]);
   if (infeasible) {
     double s;
     if (evaluate(certificate.data(), certificate.size(), s) < 0) out.empty = true;

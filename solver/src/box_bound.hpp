@@ -40,6 +40,9 @@ struct BoxLiteral {
 struct BoxBound {
   bool empty = false;  // certainly no point of the box satisfies every literal
   double ub = 0;       // when not empty: >= min_i |x - p_i|^2 at every such point (may be +inf)
+  // When not empty: the linear programme's last vertex, clamped to the box -- where the
+  // linearised score peaks, a guess at the box's best point (nothing about it is certain).
+  double x[3] = {0, 0, 0};
 };
 
 // The scratch of one evaluation, kept by the caller so that a solve's boxes allocate

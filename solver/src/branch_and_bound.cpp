@@ -41,12 +41,13 @@ constexpr double kRel = 1e-15, kAbs = 1e-300;
 constexpr std::size_t kInteriorLeafSites = 5;
 // The largest box, relative to the bounding ball's radius, searched for torus KKT points.
 constexpr double kTorusSearchScale = 1.0 / 16;
-// Boxes with at most this many sites left, at least this deep (a shallower box spans
-// half the root on some axis, where the linearisation is loose), get the second-order
-// bound (box_bound.hpp). Measured (2026-12-17): 12 and 4 against 8-24 and 0-6 on the
-// bench and refinement problems; depth 4 saves 8% on 10-site instances against 0.
-constexpr std::size_t kBoundSites = 12;
-constexpr int kBoundDepth = 4;
+// Boxes with at most this many sites left, below the root, get the second-order bound
+// (box_bound.hpp), and its programme's vertex is tried as a lower bound. Measured
+// (2026-12-17, instructions): once that guess existed, 24 and 1 against 12-64 and 0-4
+// -- 12 and 4, the best before it, cost 6% more on refinement's problems and 12-14%
+// on the bench's.
+constexpr std::size_t kBoundSites = 24;
+constexpr int kBoundDepth = 1;
 inline double widen_up(double x) { return x + std::fabs(x) * kRel + kAbs; }
 inline double widen_down(double x) { return x - std::fabs(x) * kRel - kAbs; }
 
@@ -921,6 +922,9 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       still_pos[kept_sites] = q;
       kept_sites += range_lo[q] <= keep_limit;
     }
+    // A point of the box worth testing as a lower bound besides its centre.
+    bool have_guess = false;
+    double guess[3];
     // The second-order bound, once few sites are left (it costs a small linear
     // programme). Not with a torus: those solves run to a box budget, and the bound
     // changes which boxes it covers, so their approximate answers; measured, it cost
@@ -964,6 +968,28 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         const BoxBound second = ws.bounder.bound(box.lo, box.hi, ws.bound_x.data(), ws.bound_y.data(), ws.bound_z.data(),
                                                  kept_sites, literals);
         if (second.empty || second.ub < std::max(e.incumbent(), point_bound)) continue;
+        have_guess = true;
+        std::copy_n(second.x, 3, guess);
+        // The programme relaxes "inside a ball" to a halfspace, so its vertex often lies
+        // just outside the ball; the optimum of refinement's problems mostly lies on the
+        // picking region's sphere: the guess is pulled onto the balls it leaves.
+        for (const BoxLiteral& l : literals) {
+          if (l.kind == BoxLiteral::Kind::InsideBall || l.kind == BoxLiteral::Kind::OutsideBall) {
+            const double d[3] = {guess[0] - l.v[0], guess[1] - l.v[1], guess[2] - l.v[2]};
+            const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            const bool into = l.kind == BoxLiteral::Kind::InsideBall;
+            if (into ? !(len > l.s) : !(len < l.s && len > 0)) continue;
+            const double f = l.s * (into ? 1 - 1e-12 : 1 + 1e-12) / len;
+            for (int k = 0; k < 3; ++k) guess[k] = std::clamp(l.v[k] + d[k] * f, box.lo[k], box.hi[k]);
+          } else {
+            const double sg = l.kind == BoxLiteral::Kind::BelowPlane ? 1.0 : -1.0;
+            const double over = sg * (l.v[0] * guess[0] + l.v[1] * guess[1] + l.v[2] * guess[2] - l.s);
+            if (!(over > 0)) continue;
+            const double nn = l.v[0] * l.v[0] + l.v[1] * l.v[1] + l.v[2] * l.v[2];
+            const double t = over * (1 + 1e-12) / nn + 1e-300;
+            for (int k = 0; k < 3; ++k) guess[k] = std::clamp(guess[k] - sg * t * l.v[k], box.lo[k], box.hi[k]);
+          }
+        }
         if (second.ub < ub) {
           // A tighter bound sheds more sites.
           ub = second.ub;
@@ -981,11 +1007,12 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       }
     }
     const std::span<const int> still_sites(kept_site, kept_sites);
-    // The centre, if certainly feasible, bounds the optimum from below. Its score first:
-    // the feasibility test is worth its cost only for a centre that raises the bound.
-    // (The box's sites suffice: any other is farther from the box than ub >= F there.)
-    {
-      const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
+    // The centre, and the second-order bound's guess, if certainly feasible, bound the
+    // optimum from below (and with it how far boxes shrink: seeded with the optimum, a
+    // solve examines two fifths fewer boxes). The score first: the feasibility test is
+    // worth its cost only for a point that raises the bound. (The box's sites suffice:
+    // any other is farther from the box than ub >= F at its feasible points.)
+    auto try_point = [&](const double* c) {
       double value = INFINITY;
       if (planes) {
         for (int i : still_sites) {
@@ -1004,7 +1031,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         }
         value = std::max(0.0, widen_down(d2));
       }
-      // (A centre no better than the incumbent raises no bound; with a torus the best
+      // (A point no better than the incumbent raises no bound; with a torus the best
       // centre may become the answer, so it is tracked anyway.)
       bool certain = value > point_bound && (has_torus || value > e.incumbent());
       if (certain && !still_surfaces.empty()) {
@@ -1022,6 +1049,11 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         e.raise_floor(point_bound);
         if (has_torus) best_centre = {true, {c[0], c[1], c[2]}, value};
       }
+    };
+    {
+      const double c[3] = {0.5 * (box.lo[0] + box.hi[0]), 0.5 * (box.lo[1] + box.hi[1]), 0.5 * (box.lo[2] + box.hi[2])};
+      try_point(c);
+      if (have_guess) try_point(guess);
     }
     const double size = std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
     bool torus_crossing = false;
