@@ -248,6 +248,32 @@ bool contract_to_literal(double* lo, double* hi, const BoxLiteral& l) {
   return true;
 }
 
+// Moves x, a guess at a box's best feasible point, back across each literal it violates
+// -- onto the sphere of a ball it leaves or enters, onto a plane it crosses -- staying in
+// the box [lo, hi]. A heuristic: the caller checks the result. (The second-order bound's
+// programme relaxes "inside a ball" to a halfspace, so its vertex often lies just
+// outside the ball, and the optimum of refinement's problems mostly lies on the picking
+// region's sphere.)
+void pull_inside_literals(double* x, std::span<const BoxLiteral> literals, const double* lo, const double* hi) {
+  for (const BoxLiteral& l : literals) {
+    if (l.kind == BoxLiteral::Kind::InsideBall || l.kind == BoxLiteral::Kind::OutsideBall) {
+      const double d[3] = {x[0] - l.v[0], x[1] - l.v[1], x[2] - l.v[2]};
+      const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      const bool into = l.kind == BoxLiteral::Kind::InsideBall;
+      if (into ? !(len > l.s) : !(len < l.s && len > 0)) continue;
+      const double f = l.s * (into ? 1 - 1e-12 : 1 + 1e-12) / len;
+      for (int k = 0; k < 3; ++k) x[k] = std::clamp(l.v[k] + d[k] * f, lo[k], hi[k]);
+    } else {
+      const double sg = l.kind == BoxLiteral::Kind::BelowPlane ? 1.0 : -1.0;
+      const double over = sg * (l.v[0] * x[0] + l.v[1] * x[1] + l.v[2] * x[2] - l.s);
+      if (!(over > 0)) continue;
+      const double nn = l.v[0] * l.v[0] + l.v[1] * l.v[1] + l.v[2] * l.v[2];
+      const double t = over * (1 + 1e-12) / nn + 1e-300;
+      for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k] - sg * t * l.v[k], lo[k], hi[k]);
+    }
+  }
+}
+
 // Open-addressing set of packed active sets (std::unordered_set allocates per insert,
 // and a solve inserts every combination it enumerates).
 class PackedSet {
@@ -970,26 +996,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
         if (second.empty || second.ub < std::max(e.incumbent(), point_bound)) continue;
         have_guess = true;
         std::copy_n(second.x, 3, guess);
-        // The programme relaxes "inside a ball" to a halfspace, so its vertex often lies
-        // just outside the ball; the optimum of refinement's problems mostly lies on the
-        // picking region's sphere: the guess is pulled onto the balls it leaves.
-        for (const BoxLiteral& l : literals) {
-          if (l.kind == BoxLiteral::Kind::InsideBall || l.kind == BoxLiteral::Kind::OutsideBall) {
-            const double d[3] = {guess[0] - l.v[0], guess[1] - l.v[1], guess[2] - l.v[2]};
-            const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            const bool into = l.kind == BoxLiteral::Kind::InsideBall;
-            if (into ? !(len > l.s) : !(len < l.s && len > 0)) continue;
-            const double f = l.s * (into ? 1 - 1e-12 : 1 + 1e-12) / len;
-            for (int k = 0; k < 3; ++k) guess[k] = std::clamp(l.v[k] + d[k] * f, box.lo[k], box.hi[k]);
-          } else {
-            const double sg = l.kind == BoxLiteral::Kind::BelowPlane ? 1.0 : -1.0;
-            const double over = sg * (l.v[0] * guess[0] + l.v[1] * guess[1] + l.v[2] * guess[2] - l.s);
-            if (!(over > 0)) continue;
-            const double nn = l.v[0] * l.v[0] + l.v[1] * l.v[1] + l.v[2] * l.v[2];
-            const double t = over * (1 + 1e-12) / nn + 1e-300;
-            for (int k = 0; k < 3; ++k) guess[k] = std::clamp(guess[k] - sg * t * l.v[k], box.lo[k], box.hi[k]);
-          }
-        }
+        pull_inside_literals(guess, literals, box.lo, box.hi);
         if (second.ub < ub) {
           // A tighter bound sheds more sites.
           ub = second.ub;
