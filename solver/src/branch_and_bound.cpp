@@ -951,11 +951,14 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
     // A point of the box worth testing as a lower bound besides its centre.
     bool have_guess = false;
     double guess[3];
-    // The second-order bound, once few sites are left (it costs a small linear
-    // programme). Not with a torus: those solves run to a box budget, and the bound
-    // changes which boxes it covers, so their approximate answers; measured, it cost
-    // more there than it saved (2026-12-17).
-    if (!planes && !has_torus && kept_sites <= kBoundSites && box.depth >= kBoundDepth) {
+    // The literals the box's undecided conjuncts imply, and then the second-order bound
+    // (it costs a small linear programme) -- not with a torus: those solves run to a box
+    // budget, the bound changes which boxes it covers and so their approximate answers,
+    // and it cost more there than it saved (57% fewer boxes, 4% more instructions: the
+    // torus searches dominate). Shrinking to the literals does pay there: 8% fewer
+    // instructions, and of 300 torus problems 13 more decided (5 optimal, 8 empty; 1
+    // fewer), 21 answers better and 11 worse (2026-12-17).
+    if (!planes && kept_sites <= kBoundSites && box.depth >= kBoundDepth) {
       std::vector<BoxLiteral>& literals = ws.literals;
       literals.clear();
       const int* signs = &sign_pool[box.signs];
@@ -981,7 +984,7 @@ SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions&
       bool gone = false;
       for (std::size_t q = 0; q < literals.size() && !gone; ++q) gone = !contract_to_literal(box.lo, box.hi, literals[q]);
       if (gone) continue;
-      if (kept_sites + literals.size() >= 2) {
+      if (!has_torus && kept_sites + literals.size() >= 2) {
         ws.bound_x.resize(kept_sites);
         ws.bound_y.resize(kept_sites);
         ws.bound_z.resize(kept_sites);
