@@ -467,15 +467,26 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
 
   // The sigma-independent part of every problem, in the order problem() appends to it:
   // the sites, the two balls (or the picking ball and the torus), the boundary's constraints.
+  //
+  // Only the sites that can be nearest somewhere in the search region: at every x of a
+  // ball B(c, r) holding the region, the nearest site is at most u = min |p - c| + r
+  // away, and a site with |p - c| - r > u is farther than that everywhere in it -- never
+  // the minimum, so it changes no value and no optimum. On the README example that is
+  // 59% of the members' vertices, which the solver would otherwise set up and bound on
+  // its first boxes. (Margins: a relative 1e-9 keeps every site rounding could make
+  // nearest.) Whole refinement: 1.6% fewer instructions, the same meshes.
+  const Ball& holder = torus || globe.radius > pick.radius ? pick : globe;
   auto add_sites_and_balls = [&](const std::vector<VertexId>& site) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (VertexId v : site) nearest = std::min(nearest, dist(mesh.point(v), holder.centre.data()));
+    const double limit = (nearest + 2 * holder.radius) * (1 + 1e-9);
     base_.reserve(site.size(), 2 + 16, 3 + 16);  // 16: a guess at the boundary's constraints
-    if (objective == PlacementObjective::Distance)
-      for (VertexId v : site) {
-        const double* p = mesh.point(v);
-        base_.add_site({p[0], p[1], p[2]});
-      }
-    else
-      for (VertexId v : site) sites_.push_back({mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]});
+    for (VertexId v : site) {
+      const double* p = mesh.point(v);
+      if (!(dist(p, holder.centre.data()) <= limit)) continue;
+      if (objective == PlacementObjective::Distance) base_.add_site({p[0], p[1], p[2]});
+      else sites_.push_back({p[0], p[1], p[2]});
+    }
     // The smaller ball first: the solver's branch and bound starts from the first ball of
     // the conjunction.
     if (torus) {

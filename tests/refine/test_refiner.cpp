@@ -576,6 +576,64 @@ TEST(Refiner, PlacementRegionIsSnowGlobeAndPickingBall) {
 }
 
 namespace {
+// Wraps the snow-globe strategy: for every poor tet, random points of its placement
+// problem's region (no forbidden regions), their nearest site in the problem against
+// their nearest vertex of the whole mesh by brute force. The problem keeps only the
+// vertices that can be nearest somewhere in the region: a site wrongly left out shows
+// as a point whose nearest vertex is missing.
+class SitesChecking final : public sr::SteinerStrategy {
+ public:
+  explicit SitesChecking(std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), rng_(seed) {}
+  const char* name() const noexcept override { return "sites-checking"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const auto pick = sr::picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
+    const auto pp = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false);
+    if (pick && pp) {
+      ++problems;
+      sites += pp->problem.sites().size();
+      for (int i = 0; i < 100; ++i) {
+        ss::Vec3 y;
+        for (int k = 0; k < 3; ++k) y[k] = pick->centre[k] + pick->radius * rng_.uniform(-1, 1);
+        if (!pp->problem.contains_point(y)) continue;
+        ++points;
+        double in_problem = INFINITY, in_mesh = INFINITY;
+        for (const ss::Vec3& p : pp->problem.sites()) in_problem = std::min(in_problem, dist(y, p.data()));
+        for (sc::VertexId v = 0; v < ctx.mesh.vertex_capacity(); ++v)
+          if (ctx.mesh.in_mesh(v)) in_mesh = std::min(in_mesh, dist(y, ctx.mesh.point(v)));
+        if (in_problem != in_mesh) ++wrong;
+      }
+    }
+    return inner_->place(ctx, t);
+  }
+  int problems = 0, points = 0, wrong = 0;
+  std::size_t sites = 0;
+
+ private:
+  static double dist(const ss::Vec3& y, const double* p) {
+    return std::sqrt((y[0] - p[0]) * (y[0] - p[0]) + (y[1] - p[1]) * (y[1] - p[1]) + (y[2] - p[2]) * (y[2] - p[2]));
+  }
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+  st::Rng rng_;
+};
+}  // namespace
+
+TEST(Refiner, PlacementSitesHoldEveryNearestVertex) {
+  const std::uint64_t seed = st::test_seed(26);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(60, seed));
+  SitesChecking strategy(seed);
+  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  ASSERT_FALSE(r.budget_exhausted);
+  std::printf("seed %llu: %d placement problems, %.1f sites on average, %d sample points\n",
+              static_cast<unsigned long long>(seed), strategy.problems,
+              static_cast<double>(strategy.sites) / std::max(1, strategy.problems), strategy.points);
+  EXPECT_EQ(strategy.wrong, 0) << "sample points whose nearest vertex the problem lacks";
+  EXPECT_GE(strategy.problems, 20);
+  EXPECT_GE(strategy.points, 1000);
+}
+
+namespace {
 // Random points on the unit sphere: their hull has a vertex per point, each with about
 // six hull edges (segments: no four points are coplanar), so nearly every vertex has two
 // segments at less than 90 degrees -- the small input angles where midpoint splitting
