@@ -219,6 +219,10 @@ class PlacementBuilder {
   // region, or no snow globe and the torus fallback is off). Copies the gathered base and
   // adds the facets' forbidden regions (or, for Angle, their weighted planes).
   std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets) const;
+  // Whether x certainly lies outside every forbidden region problem(sigma_bar, true, -)
+  // states (double evaluation with margins far above its rounding; false when unsure).
+  // Such an x in the region without forbidden regions lies in that problem's region. O(facets).
+  bool clear_of_forbidden(const Point3& x, double sigma_bar) const;
 
  private:
   const RefineParams& params_;
@@ -403,19 +407,28 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       ++st.optimizer_failed;
       return circumcentre_of(t);
     }
-    // The relaxations before the region without forbidden regions: each is a subset of
-    // it, so the first that holds a point is the answer either way, and the free solve
-    // is needed only when none does (measured: fewer solves than trying it first).
+    // The region without forbidden regions before the relaxations: each relaxed region
+    // is it minus some forbidden regions, so when it is empty they all are (a third of
+    // the tets that get here), and when its optimum lies outside a relaxed problem's
+    // forbidden regions that is the relaxed problem's optimum too, with no solve (the
+    // optimum of a superset lying in the subset; among equal optima the smallest point
+    // of the superset's is the smallest of the subset's; a torus problem's approximate
+    // answer may differ). Its solves are also cheap: no forbidden regions. README
+    // example: a third fewer solves after a failed first attempt (4,673 solves in all
+    // instead of 5,191), 1.2% fewer instructions.
+    const std::optional<Point3> free = attempt(0, false, false);
+    if (!free) {
+      ++st.optimizer_failed;
+      return circumcentre_of(t);
+    }
     double sigma = sigma_bar;
     for (int k = 0; k < kRelaxations; ++k) {
       sigma *= 0.5;
       ++st.sigma_relaxations;
+      if (builder.clear_of_forbidden(*free, sigma)) return {*free, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
       if (auto x = attempt(sigma, true, false)) return {*x, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
     }
-    if (const std::optional<Point3> free = attempt(0, false, false))
-      return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
-    ++st.optimizer_failed;
-    return circumcentre_of(t);
+    return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
   }
 
  private:
@@ -739,6 +752,31 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
     for (const Point3& p : sites_) pb.add_site({p[0], p[1], p[2]});  // nothing can become a sliver: maximise the distance
   pb.set_feasible_region(pb.all_of(std::move(region)));
   return out;
+}
+
+bool PlacementBuilder::clear_of_forbidden(const Point3& x, double sigma_bar) const {
+  if (!ready_) return false;
+  const double sigma = sigma_bar > 0 ? sigma_bar : params_.sigma_bar;
+  // Rounding of these few operations is a few ulps of the magnitudes summed; 1e-12 of
+  // them is far above it (a point this close to a surface just gets its solve).
+  constexpr double kTol = 1e-12;
+  auto certain_ball_side = [&](const Ball& b) {  // -1 inside, +1 outside, 0 unsure
+    const double d2 = dist2(x.data(), b.centre.data()), r2 = b.radius * b.radius;
+    const double g = d2 - r2, tol = kTol * (d2 + r2);
+    return g > tol ? 1 : (g < -tol ? -1 : 0);
+  };
+  for (ForbiddenRegion fr : regions_) {
+    double off;
+    if (!region_meets(fr, sigma, *pick_, *globe_, off)) continue;  // not in that problem
+    const double s = fr.normal[0] * x[0] + fr.normal[1] * x[1] + fr.normal[2] * x[2] - fr.offset;
+    const double mag = std::fabs(fr.normal[0] * x[0]) + std::fabs(fr.normal[1] * x[1]) + std::fabs(fr.normal[2] * x[2]) +
+                       std::fabs(fr.offset) + fr.half_width;
+    if (std::fabs(s) - fr.half_width > kTol * mag) continue;  // off the slab
+    // In (or near) the slab: outside the region only if on the same side of both spheres.
+    const int a = certain_ball_side(fr.plus), b = certain_ball_side(fr.minus);
+    if (a == 0 || a != b) return false;
+  }
+  return true;
 }
 
 std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, const RefineParams& params,

@@ -634,6 +634,71 @@ TEST(Refiner, PlacementSitesHoldEveryNearestVertex) {
 }
 
 namespace {
+// Wraps the snow-globe strategy: each placement from a snow globe is checked against the
+// problems the strategy's order defines, solved here one by one -- sigma_bar, then
+// sigma_bar halved up to three times, then no forbidden regions: the answer is the
+// optimum of the first of them with a feasible point (value within its enclosure; the
+// solver's point, or one inside the region, exactly), whatever shortcuts the strategy
+// takes.
+class RelaxationChecking final : public sr::SteinerStrategy {
+ public:
+  RelaxationChecking() : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)) {}
+  const char* name() const noexcept override { return "relaxation-checking"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const sr::Placement pl = inner_->place(ctx, t);
+    const bool from_globe = pl.branch == sr::Branch::SnowGlobe || pl.branch == sr::Branch::SnowGlobeRelaxed ||
+                            pl.branch == sr::Branch::SnowGlobeUnforbidden;
+    if (!from_globe) return pl;
+    double sigma = ctx.params.sigma_bar;
+    for (int level = 0; level <= 4; ++level, sigma *= 0.5) {
+      const bool forbid = level < 4;
+      const auto pp = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, sigma, forbid,
+                                            std::numeric_limits<std::size_t>::max(), ctx.boundary);
+      if (!pp || pp->torus) return pl;
+      const ss::SolverResult r = ss::solve_branch_and_bound(pp->problem);
+      if (r.status != ss::SolverResult::Status::Optimal) continue;
+      const sr::Branch expected = level == 0 ? sr::Branch::SnowGlobe : (forbid ? sr::Branch::SnowGlobeRelaxed : sr::Branch::SnowGlobeUnforbidden);
+      ++checked;
+      relaxed += level > 0;
+      double value = INFINITY;
+      for (const ss::Vec3& p : pp->problem.sites())
+        value = std::min(value, std::sqrt((pl.point[0] - p[0]) * (pl.point[0] - p[0]) + (pl.point[1] - p[1]) * (pl.point[1] - p[1]) +
+                                          (pl.point[2] - p[2]) * (pl.point[2] - p[2])));
+      // (The solver's own point may sit a rounding outside a thin region: then no double
+      // point is inside, and it is left where it is.)
+      const bool same = pl.point[0] == r.point[0] && pl.point[1] == r.point[1] && pl.point[2] == r.point[2];
+      const double slack = 1e-12 * r.value_hi;
+      if (pl.branch != expected || (!same && !pp->problem.contains_point({pl.point[0], pl.point[1], pl.point[2]})) ||
+          value < r.value_lo - slack || value > r.value_hi + slack)
+        ++wrong;
+      return pl;
+    }
+    ++wrong;  // a snow-globe answer where every problem is empty
+    return pl;
+  }
+  int checked = 0, relaxed = 0, wrong = 0;
+
+ private:
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+};
+}  // namespace
+
+TEST(Refiner, SnowGlobePlacementIsTheFirstFeasibleRelaxation) {
+  const std::uint64_t seed = st::test_seed(27);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(150, seed));
+  RelaxationChecking strategy;
+  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  ASSERT_FALSE(r.budget_exhausted);
+  std::printf("seed %llu: %d snow-globe placements checked, %d of them relaxed\n", static_cast<unsigned long long>(seed),
+              strategy.checked, strategy.relaxed);
+  EXPECT_EQ(strategy.wrong, 0) << "placements that are not the optimum of the first feasible relaxation";
+  EXPECT_GE(strategy.checked, 100);
+  EXPECT_GE(strategy.relaxed, 5);
+}
+
+namespace {
 // Random points on the unit sphere: their hull has a vertex per point, each with about
 // six hull edges (segments: no four points are coplanar), so nearly every vertex has two
 // segments at less than 90 degrees -- the small input angles where midpoint splitting
