@@ -699,6 +699,67 @@ TEST(Refiner, SnowGlobePlacementIsTheFirstFeasibleRelaxation) {
 }
 
 namespace {
+// Wraps the snow-globe strategy: for each point it places at sigma_bar (branch
+// SnowGlobe, no torus), the faces of the point's cavity -- the faces of its star once
+// inserted -- against the definition of a sliver, measured here on the new tets
+// directly: no face g with rho(g) < rho_bar may make a tet (g, x) with circumradius
+// below rho_bar l_g and volume below sigma_bar l_g^3 (x in g's forbidden region). This
+// checks the whole chain of gathering faces, dropping those that cannot matter, and
+// the solver keeping out of the rest.
+class StarChecking final : public sr::SteinerStrategy {
+ public:
+  StarChecking() : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)) {}
+  const char* name() const noexcept override { return "star-checking"; }
+  bool removes_slivers() const noexcept override { return true; }
+  sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
+    const sr::Placement pl = inner_->place(ctx, t);
+    if (pl.branch != sr::Branch::SnowGlobe) return pl;
+    ++placements;
+    std::vector<sc::TetId> cavity;
+    ctx.mesh.conflict_region(pl.point.data(), cavity, t.v[0]);
+    std::sort(cavity.begin(), cavity.end());
+    const double rho_bar = ctx.params.rho_bar, sigma_bar = ctx.params.sigma_bar;
+    for (sc::TetId c : cavity) {
+      const sc::VertexId* v = ctx.mesh.vertices(c);
+      for (int f = 0; f < 4; ++f) {
+        if (std::binary_search(cavity.begin(), cavity.end(), sc::tet_of(ctx.mesh.neighbors(c)[f]))) continue;
+        const sc::VertexId a = v[sc::kFacetVertex[f][0]], b = v[sc::kFacetVertex[f][1]], d = v[sc::kFacetVertex[f][2]];
+        if (a == sc::kGhost || b == sc::kGhost || d == sc::kGhost) continue;
+        const double *pa = ctx.mesh.point(a), *pb = ctx.mesh.point(b), *pd = ctx.mesh.point(d);
+        sr::Point3 cc;
+        double rg;
+        if (!sr::triangle_circumcircle(pa, pb, pd, cc, rg)) continue;
+        auto len = [](const double* p, const double* q) { return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])); };
+        const double lg = std::min({len(pa, pb), len(pb, pd), len(pd, pa)});
+        if (rg >= rho_bar * lg) continue;  // no forbidden region
+        ++faces;
+        const sr::TetQuality q = sr::tet_quality(pa, pb, pd, pl.point.data());
+        if (q.circumradius < rho_bar * lg * (1 - 1e-6) && std::fabs(q.volume) < sigma_bar * lg * lg * lg * (1 - 1e-6)) ++slivers;
+      }
+    }
+    return pl;
+  }
+  int placements = 0, faces = 0, slivers = 0;
+
+ private:
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+};
+}  // namespace
+
+TEST(Refiner, SnowGlobePlacementMakesNoSliverInItsStar) {
+  const std::uint64_t seed = st::test_seed(28);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(150, seed));
+  StarChecking strategy;
+  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  ASSERT_FALSE(r.budget_exhausted);
+  std::printf("seed %llu: %d snow-globe placements, %d faces of their stars checked\n", static_cast<unsigned long long>(seed),
+              strategy.placements, strategy.faces);
+  EXPECT_EQ(strategy.slivers, 0) << "new tets inside a forbidden region";
+  EXPECT_GE(strategy.placements, 100);
+}
+
+namespace {
 // Random points on the unit sphere: their hull has a vertex per point, each with about
 // six hull edges (segments: no four points are coplanar), so nearly every vertex has two
 // segments at less than 90 degrees -- the small input angles where midpoint splitting
