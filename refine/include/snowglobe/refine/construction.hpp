@@ -57,7 +57,8 @@ std::optional<ForbiddenRegion> forbidden_region(const double* a, const double* b
 // below rho_bar — the union of all balls of radius rho_bar |ab| whose spheres pass
 // through a and b (the solid of revolution of the petal about ab). The meridian ball is
 // the one of these whose centre lies in the half-plane through ab towards `towards`
-// (the union's part nearest that point); the refinement optimises over it.
+// (the union's part nearest that point), a ball inside the torus; the refinement
+// optimises over the torus itself (Problem::add_spindle_torus).
 struct SpindleTorus {
   Point3 a{}, b{};
   double radius = 0;        // of the generating circle: rho_bar |ab|
