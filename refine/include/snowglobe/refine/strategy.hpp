@@ -100,8 +100,10 @@ solver::SolverOptions placement_solver_options();
 // as the smaller of the two balls alone when it lies inside the other. The sites are
 // the vertices of the tets whose circumballs meet both the picking ball and the globe
 // (for the torus: its bounding ball), flat boundary tets left out -- the nearest vertex
-// of any point there is among them. The potential sliver facets are the faces of those
-// tets with rho < rho_bar whose forbidden regions meet the search region; with forbid
+// of any point there is among them -- less those that cannot be nearest anywhere in the
+// smaller ball (farther from its centre than the nearest one plus its diameter). The
+// potential sliver facets are the faces of those tets with rho < rho_bar whose forbidden
+// regions can meet the search region (by slab, washer and balls); with forbid
 // they are subtracted from it (distance maximisation, strategy 4),
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
 // plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
