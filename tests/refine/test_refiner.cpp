@@ -327,13 +327,36 @@ TEST(Refiner, RejectsBadParameters) {
 }
 
 namespace {
+// A snow-globe strategy wrapped by a test: the wrapper looks at each placement (its
+// problem, its answer) and leaves the placing to the strategy itself.
+class Wrapping : public sr::SteinerStrategy {
+ public:
+  explicit Wrapping(sr::StrategyKind kind) : inner_(sr::make_strategy(kind)) {}
+  bool removes_slivers() const noexcept override { return true; }
+
+ protected:
+  sr::Placement inner(const sr::StrategyContext& ctx, const sr::PoorTet& t) { return inner_->place(ctx, t); }
+
+ private:
+  std::unique_ptr<sr::SteinerStrategy> inner_;
+};
+
+// Refines the unit box with n random points (seed) with strategy s at the default bounds
+// (the mesh is gone afterwards: the result's flat-tet list is not to be used).
+sr::RefineResult refine_box(sr::SteinerStrategy& s, std::size_t n, std::uint64_t seed) {
+  sc::Delaunay dt;
+  dt.insert_range(box_points(n, seed));
+  return sr::refine(dt, sr::RefineParams{}, s);
+}
+}  // namespace
+
+namespace {
 // Wraps the snow-globe strategy: on sampled insertions, solves the same placement
 // problem by brute force and compares with the branch-and-bound answer.
-class Comparing final : public sr::SteinerStrategy {
+class Comparing final : public Wrapping {
  public:
-  explicit Comparing(sr::StrategyKind kind) : inner_(sr::make_strategy(kind)), kind_(kind) {}
+  explicit Comparing(sr::StrategyKind kind) : Wrapping(kind), kind_(kind) {}
   const char* name() const noexcept override { return "comparing"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
     const auto objective = kind_ == sr::StrategyKind::SnowGlobeAngle ? sr::PlacementObjective::Angle
                                                                      : sr::PlacementObjective::Distance;
@@ -357,13 +380,12 @@ class Comparing final : public sr::SteinerStrategy {
         ++compared;
         with_forbidden += forbid && pp->facets > 0;
       }
-    return inner_->place(ctx, t);
+    return inner(ctx, t);
   }
   int compared = 0, with_forbidden = 0;
 
  private:
   int calls_ = 0;
-  std::unique_ptr<sr::SteinerStrategy> inner_;
   sr::StrategyKind kind_;
 };
 }  // namespace
@@ -390,11 +412,10 @@ namespace {
 // against an oracle that knows the box and finds the mesh's subfacets (faces with a
 // ghost across: the box's facets are axis-parallel, so no flat tets) and subsegments
 // (edges on two of the box's facets) by looking at every tet.
-class BoundaryChecking final : public sr::SteinerStrategy {
+class BoundaryChecking final : public Wrapping {
  public:
-  BoundaryChecking(sr::Point3 box, std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), box_(box), rng_(seed) {}
+  BoundaryChecking(sr::Point3 box, std::uint64_t seed) : Wrapping(sr::StrategyKind::SnowGlobeDistance), box_(box), rng_(seed) {}
   const char* name() const noexcept override { return "boundary-checking"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
     const auto plain = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false);
     const auto bounded = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false,
@@ -442,7 +463,7 @@ class BoundaryChecking final : public sr::SteinerStrategy {
         }
       }
     }
-    return inner_->place(ctx, t);
+    return inner(ctx, t);
   }
   int optimal = 0, constrained = 0, emptied = 0, repeated = 0, found_empty = 0;
 
@@ -483,7 +504,6 @@ class BoundaryChecking final : public sr::SteinerStrategy {
       }
     });
   }
-  std::unique_ptr<sr::SteinerStrategy> inner_;
   sr::Point3 box_;
   st::Rng rng_;
   std::vector<std::pair<sr::Point3, double>> balls_;
@@ -523,11 +543,10 @@ namespace {
 // checked on random points against the two balls built independently from the tet --
 // whether the problem states both balls or only the smaller one, which lies inside the
 // other (the solver then never tests a redundant sphere).
-class RegionChecking final : public sr::SteinerStrategy {
+class RegionChecking final : public Wrapping {
  public:
-  explicit RegionChecking(std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), rng_(seed) {}
+  explicit RegionChecking(std::uint64_t seed) : Wrapping(sr::StrategyKind::SnowGlobeDistance), rng_(seed) {}
   const char* name() const noexcept override { return "region-checking"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
     const auto pick = sr::picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
     const auto globe = sr::snow_globe(t.p.data(), sr::smallest_facet(t.p.data()), ctx.params.rho_bar);
@@ -549,23 +568,20 @@ class RegionChecking final : public sr::SteinerStrategy {
         if (pp->problem.contains_point(y) != expected) ++wrong;
       }
     }
-    return inner_->place(ctx, t);
+    return inner(ctx, t);
   }
   int problems = 0, one_ball = 0, wrong = 0;
 
  private:
   static double sq(double x) { return x * x; }
-  std::unique_ptr<sr::SteinerStrategy> inner_;
   st::Rng rng_;
 };
 }  // namespace
 
 TEST(Refiner, PlacementRegionIsSnowGlobeAndPickingBall) {
   const std::uint64_t seed = st::test_seed(25);
-  sc::Delaunay dt;
-  dt.insert_range(box_points(60, seed));
   RegionChecking strategy(seed);
-  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  const sr::RefineResult r = refine_box(strategy, 60, seed);
   ASSERT_FALSE(r.budget_exhausted);
   std::printf("seed %llu: %d placement problems, %d with the picking ball alone (inside the globe)\n",
               static_cast<unsigned long long>(seed), strategy.problems, strategy.one_ball);
@@ -581,11 +597,10 @@ namespace {
 // their nearest vertex of the whole mesh by brute force. The problem keeps only the
 // vertices that can be nearest somewhere in the region: a site wrongly left out shows
 // as a point whose nearest vertex is missing.
-class SitesChecking final : public sr::SteinerStrategy {
+class SitesChecking final : public Wrapping {
  public:
-  explicit SitesChecking(std::uint64_t seed) : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)), rng_(seed) {}
+  explicit SitesChecking(std::uint64_t seed) : Wrapping(sr::StrategyKind::SnowGlobeDistance), rng_(seed) {}
   const char* name() const noexcept override { return "sites-checking"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
     const auto pick = sr::picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
     const auto pp = sr::placement_problem(ctx.mesh, ctx.params, t, sr::PlacementObjective::Distance, 0, false);
@@ -604,7 +619,7 @@ class SitesChecking final : public sr::SteinerStrategy {
         if (in_problem != in_mesh) ++wrong;
       }
     }
-    return inner_->place(ctx, t);
+    return inner(ctx, t);
   }
   int problems = 0, points = 0, wrong = 0;
   std::size_t sites = 0;
@@ -613,17 +628,14 @@ class SitesChecking final : public sr::SteinerStrategy {
   static double dist(const ss::Vec3& y, const double* p) {
     return std::sqrt((y[0] - p[0]) * (y[0] - p[0]) + (y[1] - p[1]) * (y[1] - p[1]) + (y[2] - p[2]) * (y[2] - p[2]));
   }
-  std::unique_ptr<sr::SteinerStrategy> inner_;
   st::Rng rng_;
 };
 }  // namespace
 
 TEST(Refiner, PlacementSitesHoldEveryNearestVertex) {
   const std::uint64_t seed = st::test_seed(26);
-  sc::Delaunay dt;
-  dt.insert_range(box_points(60, seed));
   SitesChecking strategy(seed);
-  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  const sr::RefineResult r = refine_box(strategy, 60, seed);
   ASSERT_FALSE(r.budget_exhausted);
   std::printf("seed %llu: %d placement problems, %.1f sites on average, %d sample points\n",
               static_cast<unsigned long long>(seed), strategy.problems,
@@ -640,13 +652,12 @@ namespace {
 // optimum of the first of them with a feasible point (value within its enclosure; the
 // solver's point, or one inside the region, exactly), whatever shortcuts the strategy
 // takes.
-class RelaxationChecking final : public sr::SteinerStrategy {
+class RelaxationChecking final : public Wrapping {
  public:
-  RelaxationChecking() : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)) {}
+  RelaxationChecking() : Wrapping(sr::StrategyKind::SnowGlobeDistance) {}
   const char* name() const noexcept override { return "relaxation-checking"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
-    const sr::Placement pl = inner_->place(ctx, t);
+    const sr::Placement pl = inner(ctx, t);
     const bool from_globe = pl.branch == sr::Branch::SnowGlobe || pl.branch == sr::Branch::SnowGlobeRelaxed ||
                             pl.branch == sr::Branch::SnowGlobeUnforbidden;
     if (!from_globe) return pl;
@@ -678,18 +689,13 @@ class RelaxationChecking final : public sr::SteinerStrategy {
     return pl;
   }
   int checked = 0, relaxed = 0, wrong = 0;
-
- private:
-  std::unique_ptr<sr::SteinerStrategy> inner_;
 };
 }  // namespace
 
 TEST(Refiner, SnowGlobePlacementIsTheFirstFeasibleRelaxation) {
   const std::uint64_t seed = st::test_seed(27);
-  sc::Delaunay dt;
-  dt.insert_range(box_points(150, seed));
   RelaxationChecking strategy;
-  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  const sr::RefineResult r = refine_box(strategy, 150, seed);
   ASSERT_FALSE(r.budget_exhausted);
   std::printf("seed %llu: %d snow-globe placements checked, %d of them relaxed\n", static_cast<unsigned long long>(seed),
               strategy.checked, strategy.relaxed);
@@ -706,13 +712,12 @@ namespace {
 // below rho_bar l_g and volume below sigma_bar l_g^3 (x in g's forbidden region). This
 // checks the whole chain of gathering faces, dropping those that cannot matter, and
 // the solver keeping out of the rest.
-class StarChecking final : public sr::SteinerStrategy {
+class StarChecking final : public Wrapping {
  public:
-  StarChecking() : inner_(sr::make_strategy(sr::StrategyKind::SnowGlobeDistance)) {}
+  StarChecking() : Wrapping(sr::StrategyKind::SnowGlobeDistance) {}
   const char* name() const noexcept override { return "star-checking"; }
-  bool removes_slivers() const noexcept override { return true; }
   sr::Placement place(const sr::StrategyContext& ctx, const sr::PoorTet& t) override {
-    const sr::Placement pl = inner_->place(ctx, t);
+    const sr::Placement pl = inner(ctx, t);
     if (pl.branch != sr::Branch::SnowGlobe) return pl;
     ++placements;
     std::vector<sc::TetId> cavity;
@@ -740,18 +745,13 @@ class StarChecking final : public sr::SteinerStrategy {
     return pl;
   }
   int placements = 0, faces = 0, slivers = 0;
-
- private:
-  std::unique_ptr<sr::SteinerStrategy> inner_;
 };
 }  // namespace
 
 TEST(Refiner, SnowGlobePlacementMakesNoSliverInItsStar) {
   const std::uint64_t seed = st::test_seed(28);
-  sc::Delaunay dt;
-  dt.insert_range(box_points(150, seed));
   StarChecking strategy;
-  const sr::RefineResult r = sr::refine(dt, sr::RefineParams{}, strategy);
+  const sr::RefineResult r = refine_box(strategy, 150, seed);
   ASSERT_FALSE(r.budget_exhausted);
   std::printf("seed %llu: %d snow-globe placements, %d faces of their stars checked\n", static_cast<unsigned long long>(seed),
               strategy.placements, strategy.faces);
