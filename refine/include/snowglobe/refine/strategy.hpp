@@ -101,7 +101,8 @@ solver::SolverOptions placement_solver_options();
 // the vertices of the tets whose circumballs meet both the picking ball and the globe
 // (for the torus: its bounding ball), flat boundary tets left out -- the nearest vertex
 // of any point there is among them -- less those that cannot be nearest anywhere in the
-// smaller ball (farther from its centre than the nearest one plus its diameter). The
+// ball that holds the region (the smaller one; with the torus, the picking ball):
+// farther from its centre than the nearest one plus its diameter. The
 // potential sliver facets are the faces of those tets with rho < rho_bar whose forbidden
 // regions can meet the search region (by slab, washer and balls); with forbid
 // they are subtracted from it (distance maximisation, strategy 4),
