@@ -892,6 +892,86 @@ TEST(Refiner, OnlyTorusPlacementsAreApproximate) {
   }
 }
 
+// The final quality summary against the refined mesh measured here tet by tet, with
+// textbook formulas: each dihedral angle from the two other vertices projected onto the
+// plane across its edge, the circumradius from the circumcentre's closed form. Every
+// tet is counted once in the rho and sigma histograms and six times in the dihedral one,
+// each in its bin (a value within 1e-9 of a bin edge may fall either side).
+TEST(Refiner, FinalQualityHistogramsCountEveryTet) {
+  const std::uint64_t seed = st::test_seed(29);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(80, seed));
+  const sr::RefineParams params;
+  const sr::RefineResult r = sr::refine(dt, params);
+  ASSERT_FALSE(r.budget_exhausted);
+  const sr::FinalQuality& q = r.quality;
+  using V = std::array<double, 3>;
+  auto sub = [](const double* a, const double* b) { return V{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+  auto dot = [](const V& a, const V& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto cross = [](const V& a, const V& b) { return V{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; };
+  std::vector<std::uint64_t> dihedral(36, 0), rho(25, 0), sigma(30, 0);
+  std::size_t tets = 0, near_edge = 0, near_rho = 0, near_sigma = 0;
+  double min_angle = 180, max_angle = 0;
+  auto bin = [](double x, double lo, double width, std::size_t n) {
+    return static_cast<std::size_t>(std::clamp<long>(static_cast<long>(std::floor((x - lo) / width)), 0, static_cast<long>(n) - 1));
+  };
+  dt.for_each_finite_tet([&](sc::TetId t) {
+    if (std::binary_search(r.flat_boundary_tets.begin(), r.flat_boundary_tets.end(), t)) return;
+    ++tets;
+    const sc::VertexId* v = dt.vertices(t);
+    const double* p[4] = {dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])};
+    double l = INFINITY;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const V e = sub(p[j], p[i]);
+        l = std::min(l, std::sqrt(dot(e, e)));
+        int k = 0;
+        while (k == i || k == j) ++k;
+        int m = k + 1;
+        while (m == i || m == j) ++m;
+        const double ee = dot(e, e);
+        V a = sub(p[k], p[i]), b = sub(p[m], p[i]);
+        const double ta = dot(a, e) / ee, tb = dot(b, e) / ee;
+        for (int c = 0; c < 3; ++c) a[c] -= ta * e[c], b[c] -= tb * e[c];
+        const V ab = cross(a, b);
+        const double deg = std::atan2(std::sqrt(dot(ab, ab)), dot(a, b)) * (180.0 / 3.14159265358979323846);
+        min_angle = std::min(min_angle, deg), max_angle = std::max(max_angle, deg);
+        const double off = deg / 5 - std::round(deg / 5);
+        if (std::fabs(off) * 5 < 1e-9) ++near_edge;
+        ++dihedral[bin(deg, 0, 5, 36)];
+      }
+    const V u = sub(p[1], p[0]), w1 = sub(p[2], p[0]), w2 = sub(p[3], p[0]);
+    const double det = dot(u, cross(w1, w2));
+    V c{};
+    const V a1 = cross(w1, w2), a2 = cross(w2, u), a3 = cross(u, w1);
+    for (int k = 0; k < 3; ++k) c[k] = (dot(u, u) * a1[k] + dot(w1, w1) * a2[k] + dot(w2, w2) * a3[k]) / (2 * det);
+    const double R = std::sqrt(dot(c, c)), rho_t = R / l, sigma_t = std::fabs(det) / 6 / (l * l * l) / sr::kRegularSigma;
+    near_rho += std::fabs(rho_t * 10 - std::round(rho_t * 10)) < 1e-9;
+    near_sigma += std::fabs(sigma_t * 10 - std::round(sigma_t * 10)) < 1e-9;
+    ++rho[bin(rho_t, 0.6, 0.1, 25)];
+    ++sigma[bin(sigma_t, 0, 0.1, 30)];
+  });
+  EXPECT_EQ(q.tets, tets);
+  EXPECT_NEAR(q.min_dihedral_deg, min_angle, 1e-7);
+  EXPECT_NEAR(q.max_dihedral_deg, max_angle, 1e-7);
+  auto differ = [](const std::vector<std::uint64_t>& a, const std::vector<std::uint64_t>& b) {
+    std::uint64_t d = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) d += a[i] > b[i] ? a[i] - b[i] : b[i] - a[i];
+    return d;
+  };
+  ASSERT_EQ(q.dihedral_deg.counts.size(), 36u);
+  ASSERT_EQ(q.rho.counts.size(), 25u);
+  ASSERT_EQ(q.sigma_normalized.counts.size(), 30u);
+  std::uint64_t total = 0;
+  for (std::uint64_t n : q.dihedral_deg.counts) total += n;
+  EXPECT_EQ(total, 6 * tets);
+  EXPECT_LE(differ(q.dihedral_deg.counts, dihedral), 2 * near_edge) << "dihedral angles binned elsewhere";
+  EXPECT_LE(differ(q.rho.counts, rho), 2 * near_rho) << "radius-edge ratios binned elsewhere";
+  EXPECT_LE(differ(q.sigma_normalized.counts, sigma), 2 * near_sigma) << "volume-edge ratios binned elsewhere";
+  std::printf("seed %llu: %zu tets; within 1e-9 of a bin edge: %zu dihedral angles, %zu rho, %zu sigma\n",
+              static_cast<unsigned long long>(seed), tets, near_edge, near_rho, near_sigma);
+}
+
 TEST(Refiner, MinimumDihedralAngleBound) {
   const std::uint64_t seed = st::test_seed(23);
   for (sr::StrategyKind kind : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance}) {
