@@ -26,6 +26,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -196,14 +197,33 @@ std::pair<std::uint64_t, std::uint64_t> steiner_split(const sr::RefineStats& st)
   return {st.steiner - boundary, boundary};
 }
 
+// The vertices every strategy ends with before it places a single point: the input and
+// the boundary splits its vertices force. With no quality, sliver or volume bound no tet
+// is poor and no strategy is ever asked for a point, so the floor is the same for all of
+// them. Every refinement of the input starts with exactly these splits (the engine splits
+// encroached boundary elements before it looks at a tet), so a strategy's choices act
+// only on the vertices above the floor.
+std::size_t vertex_floor(const Input& in) {
+  sc::Delaunay dt;
+  dt.insert_range(in.xyz);
+  sr::RefineParams p;
+  p.strategy = sr::StrategyKind::Circumcenter;
+  p.rho_bar = std::numeric_limits<double>::infinity();
+  p.sigma_bar = 0;
+  return sr::refine(dt, p).quality.vertices;
+}
+
 // The --vertex-ratio table; the number of rows that miss a bound (or exhaust the budget).
 int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, double delta, bool smoke) {
-  std::printf("Vertex counts, snow globe (distance) against circumcentre insertion; target: ratio <= 0.85\n\n");
-  std::printf("| input | rho_bar | circumcenter vertices | snowglobe vertices | ratio | interior Steiner (sg / cc) | "
-              "boundary splits (sg / cc) | snowglobe seconds | 0.85x |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("Vertex counts, snow globe (distance) against circumcentre insertion; target: ratio <= 0.85\n");
+  std::printf("floor: the input and the boundary splits its own vertices force, the same for every strategy;\n"
+              "above floor: (snowglobe - floor) / (circumcenter - floor), and what the target asks of it\n\n");
+  std::printf("| input | rho_bar | circumcenter vertices | snowglobe vertices | ratio | floor | above floor (target) | "
+              "interior Steiner (sg / cc) | boundary splits (sg / cc) | snowglobe seconds | 0.85x |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   int failures = 0;
-  for (const Input& in : inputs(smoke))
+  for (const Input& in : inputs(smoke)) {
+    const double floor = static_cast<double>(vertex_floor(in));
     for (double rho : rhos) {
       sr::RefineResult r[2];
       double seconds = 0;
@@ -219,13 +239,16 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
       const auto [si, sb] = steiner_split(r[1].stats);
       auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
       const double v = ratio(static_cast<double>(r[1].quality.vertices), static_cast<double>(r[0].quality.vertices));
-      std::printf("| %s | %g | %zu | %zu | %.3f | %llu / %llu = %.2f | %llu / %llu = %.2f | %.3f | %s |\n", in.name.c_str(), rho,
-                  r[0].quality.vertices, r[1].quality.vertices, v, static_cast<unsigned long long>(si),
+      const double cc = static_cast<double>(r[0].quality.vertices), sg = static_cast<double>(r[1].quality.vertices);
+      std::printf("| %s | %g | %zu | %zu | %.3f | %.0f | %.3f (%.3f) | %llu / %llu = %.2f | %llu / %llu = %.2f | %.3f | %s |\n",
+                  in.name.c_str(), rho, r[0].quality.vertices, r[1].quality.vertices, v, floor, ratio(sg - floor, cc - floor),
+                  ratio(0.85 * cc - floor, cc - floor), static_cast<unsigned long long>(si),
                   static_cast<unsigned long long>(ci), ratio(static_cast<double>(si), static_cast<double>(ci)),
                   static_cast<unsigned long long>(sb), static_cast<unsigned long long>(cb),
                   ratio(static_cast<double>(sb), static_cast<double>(cb)), seconds, v <= 0.85 ? "met" : "not met");
       std::fflush(stdout);
     }
+  }
   return failures;
 }
 
