@@ -7,7 +7,8 @@
 // The second form is the vertex-count target of issue 5 (snow globe with distance
 // maximisation at most 0.85x the vertices of circumcentre insertion at the same rho_bar)
 // as a sweep over rho_bar: both strategies on each input at each bound, the ratio of
-// their vertices, and of their interior and boundary Steiner points apart.
+// their vertices, and of their interior and boundary Steiner points apart; the floor every
+// strategy starts from (vertex_floor) and the interior points' spacing (interior_spacing).
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound; a box with a dense cluster (graded); 400 points on a sphere, whose hull
@@ -213,39 +214,54 @@ std::size_t vertex_floor(const Input& in) {
   return sr::refine(dt, p).quality.vertices;
 }
 
+// The mean, over the points placed for poor tets (not the boundary splits), of the
+// distance to the nearest vertex before insertion over the processed tet's shortest
+// edge: how far apart the strategy sets its interior points at the same rho_bar (a
+// circumcentre is exactly R >= rho_bar l from its tet's vertices).
+double interior_spacing(const sr::EventLog& log) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (const sr::InsertionEvent& e : log)
+    if (e.key > 0) sum += e.nearest / e.key, ++n;
+  return n ? sum / static_cast<double>(n) : 0.0;
+}
+
 // The --vertex-ratio table; the number of rows that miss a bound (or exhaust the budget).
 int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, double delta, bool smoke) {
   std::printf("Vertex counts, snow globe (distance) against circumcentre insertion; target: ratio <= 0.85\n");
   std::printf("floor: the input and the boundary splits its own vertices force, the same for every strategy;\n"
-              "above floor: (snowglobe - floor) / (circumcenter - floor), and what the target asks of it\n\n");
+              "above floor: (snowglobe - floor) / (circumcenter - floor), and what the target asks of it;\n"
+              "spacing: mean distance of an interior point to its nearest vertex over the processed tet's shortest edge\n\n");
   std::printf("| input | rho_bar | circumcenter vertices | snowglobe vertices | ratio | floor | above floor (target) | "
-              "interior Steiner (sg / cc) | boundary splits (sg / cc) | snowglobe seconds | 0.85x |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "interior Steiner (sg / cc) | boundary splits (sg / cc) | spacing (sg / cc) | snowglobe seconds (event log on) | 0.85x |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
     const double floor = static_cast<double>(vertex_floor(in));
     for (double rho : rhos) {
       sr::RefineResult r[2];
+      sr::EventLog log[2];
       double seconds = 0;
       for (int k = 0; k < 2; ++k) {
         sc::Delaunay dt;
         dt.insert_range(in.xyz);
         const auto kind = k == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
-        r[k] = sr::refine(dt, row_params(in, kind, rho, sigma, 0, gamma, delta));
+        r[k] = sr::refine(dt, row_params(in, kind, rho, sigma, 0, gamma, delta), &log[k]);
         if (k == 1) seconds = r[k].stats.seconds;
         if ((r[k].quality.poor_rho && !in.small_angles) || r[k].budget_exhausted) ++failures;
       }
       const auto [ci, cb] = steiner_split(r[0].stats);
       const auto [si, sb] = steiner_split(r[1].stats);
       auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
-      const double v = ratio(static_cast<double>(r[1].quality.vertices), static_cast<double>(r[0].quality.vertices));
       const double cc = static_cast<double>(r[0].quality.vertices), sg = static_cast<double>(r[1].quality.vertices);
-      std::printf("| %s | %g | %zu | %zu | %.3f | %.0f | %.3f (%.3f) | %llu / %llu = %.2f | %llu / %llu = %.2f | %.3f | %s |\n",
+      const double v = ratio(sg, cc);
+      std::printf("| %s | %g | %zu | %zu | %.3f | %.0f | %.3f (%.3f) | %llu / %llu = %.2f | %llu / %llu = %.2f | %.2f / %.2f | %.3f | %s |\n",
                   in.name.c_str(), rho, r[0].quality.vertices, r[1].quality.vertices, v, floor, ratio(sg - floor, cc - floor),
                   ratio(0.85 * cc - floor, cc - floor), static_cast<unsigned long long>(si),
                   static_cast<unsigned long long>(ci), ratio(static_cast<double>(si), static_cast<double>(ci)),
                   static_cast<unsigned long long>(sb), static_cast<unsigned long long>(cb),
-                  ratio(static_cast<double>(sb), static_cast<double>(cb)), seconds, v <= 0.85 ? "met" : "not met");
+                  ratio(static_cast<double>(sb), static_cast<double>(cb)), interior_spacing(log[1]), interior_spacing(log[0]),
+                  seconds, v <= 0.85 ? "met" : "not met");
       std::fflush(stdout);
     }
   }
