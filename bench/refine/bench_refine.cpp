@@ -216,8 +216,9 @@ std::size_t vertex_floor(const Input& in) {
 
 // The mean, over the points placed for poor tets (not the boundary splits), of the
 // distance to the nearest vertex before insertion over the processed tet's shortest
-// edge: how far apart the strategy sets its interior points at the same rho_bar (a
-// circumcentre is exactly R >= rho_bar l from its tet's vertices).
+// edge: how far apart the strategy sets its interior points at the same rho_bar. (The
+// circumcentre of a tet poor by its radius-edge ratio is R >= rho_bar l from every
+// vertex: no vertex lies inside a Delaunay tet's circumsphere.)
 double interior_spacing(const sr::EventLog& log) {
   double sum = 0;
   std::size_t n = 0;
