@@ -165,6 +165,49 @@ TEST(Refiner, Deterministic) {
   EXPECT_EQ(sizes[1], sizes[3]);
 }
 
+// The floor bench_refine --vertex-ratio reports: with no bound at all no tet is poor, and
+// what is left is the boundary splits the input's own vertices force. Every refinement
+// of that input, whatever its strategy and bounds, must begin with exactly those splits
+// at the same points (the engine splits encroached boundary elements before it looks at
+// a tet), so no strategy can end below that floor.
+TEST(Refiner, EveryRefinementStartsWithTheFloorSplits) {
+  const std::uint64_t seed = st::test_seed(31);
+  const std::vector<double> pts = box_points(150, seed);
+  sr::RefineParams none;
+  none.strategy = sr::StrategyKind::Circumcenter;
+  none.rho_bar = std::numeric_limits<double>::infinity();
+  none.sigma_bar = 0;
+  sr::EventLog floor_log;
+  {
+    sc::Delaunay dt;
+    dt.insert_range(pts);
+    const sr::RefineResult r = sr::refine(dt, none, &floor_log);
+    ASSERT_EQ(r.stats.tets_processed, 0u);
+  }
+  const std::size_t floor_vertices = pts.size() / 3 + floor_log.size();
+  std::printf("seed %llu: %zu boundary splits in the floor\n", static_cast<unsigned long long>(seed), floor_log.size());
+  ASSERT_GE(floor_log.size(), 20u);
+  for (const sr::InsertionEvent& e : floor_log)
+    ASSERT_TRUE(e.branch == sr::Branch::SegmentSplit || e.branch == sr::Branch::FacetSplit) << sr::branch_name(e.branch);
+  for (const sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::LiTeng}) {
+    for (const double rho : {1.2, 2.0}) {
+      sr::RefineParams params;
+      params.strategy = kind;
+      params.rho_bar = rho;
+      sc::Delaunay dt;
+      dt.insert_range(pts);
+      sr::EventLog log;
+      const sr::RefineResult r = sr::refine(dt, params, &log);
+      ASSERT_GT(log.size(), floor_log.size());
+      for (std::size_t i = 0; i < floor_log.size(); ++i) {
+        ASSERT_EQ(log[i].branch, floor_log[i].branch) << "event " << i << ", strategy " << static_cast<int>(kind) << ", rho_bar " << rho;
+        ASSERT_EQ(log[i].point, floor_log[i].point) << "event " << i << ", strategy " << static_cast<int>(kind) << ", rho_bar " << rho;
+      }
+      EXPECT_GT(r.quality.vertices, floor_vertices);
+    }
+  }
+}
+
 TEST(Refiner, MaximumVolumeAndSizeField) {
   sc::Delaunay dt;
   dt.insert_range(box_points(0, 1, 2, 1, 1));
