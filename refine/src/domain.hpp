@@ -134,6 +134,7 @@ class Domain {
     double r;
   };
   std::vector<Protected> protected_;
+  double max_protect_radius_ = 0;
   void protect_acute_vertices(const core::Delaunay& mesh);
 };
 
