@@ -40,7 +40,7 @@ constexpr const char* kUsage =
     "      enclosure a few ulps wide) instead of answering from the intervals.\n"
     "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D]\n"
     "       [--max-volume V] [--max-steiner N] [--no-torus] [--no-boundary-constraints] [--seed N]\n"
-    "       [--log FILE] [--check] [-o PREFIX]\n"
+    "       [--coplanar-tolerance T] [--log FILE] [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
     "      offcenter, liteng, snowglobe (default), snowglobe-angle. R: radius-edge bound\n"
     "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
@@ -48,6 +48,8 @@ constexpr const char* kUsage =
     "      strategies, tets with a dihedral angle below A degrees are slivers too (default\n"
     "      0: off; TetGen's -q R/A). Picking region: radius min(R - G l, D R) (defaults\n"
     "      G = 1, D = 0.2; G = 0 leaves D R, D = 1 leaves R - G l).\n"
+    "      T: hull triangles within T times the bounding-box diagonal of one plane form\n"
+    "      one facet (default 1e-8, as TetGen's -T; 0: exactly coplanar ones only).\n"
     "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
@@ -224,6 +226,7 @@ int run_mesh(const std::vector<std::string>& args) {
     else if (a == "--gamma") params.gamma = parse_number(a, value());
     else if (a == "--delta") params.delta = parse_number(a, value());
     else if (a == "--max-volume") params.max_volume = parse_number(a, value());
+    else if (a == "--coplanar-tolerance") params.coplanar_tolerance = parse_number(a, value());
     else if (a == "--max-steiner") {
       const double n = parse_number(a, value());
       if (!(n >= 0)) throw UsageError("--max-steiner needs a count >= 0");
@@ -253,7 +256,12 @@ int run_mesh(const std::vector<std::string>& args) {
   }
   const rf::RefineStats& st = r.stats;
   const rf::FinalQuality& q = r.quality;
-  std::printf("input       %s: %zu points, convex hull domain\n", input.c_str(), points.size());
+  std::printf("input       %s: %zu points, convex hull domain: %llu facets, %llu segments", input.c_str(), points.size(),
+              static_cast<unsigned long long>(st.facets), static_cast<unsigned long long>(st.segments));
+  if (st.facet_pieces != st.facets)
+    std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g)",
+                static_cast<unsigned long long>(st.facet_pieces), params.coplanar_tolerance);
+  std::printf("\n");
   print_duplicates(input, points, dt);
   std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g, delta %g\n",
               rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma,

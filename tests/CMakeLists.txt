@@ -58,6 +58,13 @@ set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
 add_test(NAME cli.mesh_bad_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 80)
 set_tests_properties(cli.mesh_bad_dihedral PROPERTIES WILL_FAIL TRUE LABELS cli)
+# A 1 x 1 x 0.02 box (and 100 points) rotated about two axes: its faces are a rounding
+# error from planar, and only the coplanarity tolerance makes them six facets again.
+add_test(NAME cli.mesh_rotated_thin_box COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/thin_box_rotated.xyz --check)
+set_tests_properties(cli.mesh_rotated_thin_box PROPERTIES
+  PASS_REGULAR_EXPRESSION "6 facets, 12 segments \\(grown from 11 exactly planar pieces.*bounds      met.*check       valid" LABELS cli)
+add_test(NAME cli.mesh_bad_coplanar_tolerance COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --coplanar-tolerance -1)
+set_tests_properties(cli.mesh_bad_coplanar_tolerance PROPERTIES WILL_FAIL TRUE LABELS cli)
 add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
 set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
 # A repeated input point is merged, and the summary names its line and the line it repeats.

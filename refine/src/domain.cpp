@@ -19,7 +19,7 @@ int find(std::vector<int>& parent, int x) {
 }
 }  // namespace
 
-void Domain::init(const core::Delaunay& mesh) {
+void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   using predicates::Sign;
   std::vector<TetId> ghosts;
   std::unordered_map<TetId, int> index;
@@ -28,7 +28,7 @@ void Domain::init(const core::Delaunay& mesh) {
       index[t] = static_cast<int>(ghosts.size());
       ghosts.push_back(t);
     }
-  // Hull triangles sharing an edge and exactly coplanar belong to one facet.
+  // Hull triangles sharing an edge and exactly coplanar belong to one piece.
   std::vector<int> parent(ghosts.size());
   std::iota(parent.begin(), parent.end(), 0);
   auto apex_across = [&](TetId g, int i, VertexId& d) {
@@ -48,29 +48,37 @@ void Domain::init(const core::Delaunay& mesh) {
         parent[static_cast<std::size_t>(find(parent, index[g]))] = find(parent, index[h]);
     }
   }
-  std::vector<int> facet_of(ghosts.size(), -1), root_facet(ghosts.size(), -1);
+  piece_plane_.clear();
+  std::vector<int> piece_of(ghosts.size(), -1), root_piece(ghosts.size(), -1);
   for (std::size_t i = 0; i < ghosts.size(); ++i) {
     const int r = find(parent, static_cast<int>(i));
-    if (root_facet[static_cast<std::size_t>(r)] < 0) {
-      root_facet[static_cast<std::size_t>(r)] = static_cast<int>(facet_plane_.size());
+    if (root_piece[static_cast<std::size_t>(r)] < 0) {
+      root_piece[static_cast<std::size_t>(r)] = static_cast<int>(piece_plane_.size());
       const VertexId* v = mesh.vertices(ghosts[i]);
-      std::array<std::array<double, 3>, 3> plane;
+      Plane plane;
       for (int k = 0; k < 3; ++k) {
         const double* p = mesh.point(v[k]);
         plane[static_cast<std::size_t>(k)] = {p[0], p[1], p[2]};
       }
-      facet_plane_.push_back(plane);
+      piece_plane_.push_back(plane);
     }
-    facet_of[i] = root_facet[static_cast<std::size_t>(r)];
+    piece_of[i] = root_piece[static_cast<std::size_t>(r)];
   }
+  group_pieces(mesh, ghosts, index, piece_of, coplanar_tolerance);
+  std::vector<int> facet_of(ghosts.size());
+  for (std::size_t i = 0; i < ghosts.size(); ++i) facet_of[i] = piece_facet_[static_cast<std::size_t>(piece_of[i])];
   features_.assign(mesh.vertex_capacity(), Feature{});
   input_facets_.assign(mesh.vertex_capacity(), {});
+  input_pieces_.assign(mesh.vertex_capacity(), {});
+  auto add_once = [](std::vector<int>& list, int x) {
+    if (std::find(list.begin(), list.end(), x) == list.end()) list.push_back(x);
+  };
   for (std::size_t i = 0; i < ghosts.size(); ++i) {
     const VertexId* v = mesh.vertices(ghosts[i]);
     for (int k = 0; k < 3; ++k) {
       features_[v[k]] = {Feature::Input, 0};
-      auto& fs = input_facets_[v[k]];
-      if (std::find(fs.begin(), fs.end(), facet_of[i]) == fs.end()) fs.push_back(facet_of[i]);
+      add_once(input_facets_[v[k]], facet_of[i]);
+      add_once(input_pieces_[v[k]], piece_of[i]);
     }
   }
   // Hull edges between two facets are the input segments.
@@ -88,7 +96,7 @@ void Domain::init(const core::Delaunay& mesh) {
     }
   }
   protect_acute_vertices(mesh);
-  walk_ = facet_plane_.size() > kWalkFacets;
+  walk_ = piece_plane_.size() > kWalkFacets;
   input_ = walk_ ? mesh : core::Delaunay{};
   walk_hint_ = core::kNone;
   input_near_.clear();
@@ -135,6 +143,72 @@ void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int
   }
 }
 }  // namespace
+
+void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts,
+                          const std::unordered_map<TetId, int>& index, const std::vector<int>& piece_of,
+                          double tolerance) {
+  const std::size_t np = piece_plane_.size();
+  piece_facet_.assign(np, -1);
+  facet_plane_.clear();
+  // Pieces adjacent across hull edges, and each piece's vertices.
+  std::vector<std::vector<int>> next(np);
+  std::vector<std::vector<VertexId>> corners(np);
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < ghosts.size(); ++i) {
+    const auto p = static_cast<std::size_t>(piece_of[i]);
+    const VertexId* v = mesh.vertices(ghosts[i]);
+    for (int k = 0; k < 3; ++k) {
+      corners[p].push_back(v[k]);
+      const double* x = mesh.point(v[k]);
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], x[c]), hi[c] = std::max(hi[c], x[c]);
+      const int q = piece_of[static_cast<std::size_t>(index.at(core::tet_of(mesh.neighbors(ghosts[i])[k])))];
+      if (q != piece_of[i]) next[p].push_back(q);
+    }
+  }
+  for (auto& c : corners) {
+    std::sort(c.begin(), c.end());
+    c.erase(std::unique(c.begin(), c.end()), c.end());
+  }
+  for (auto& n : next) {
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+  }
+  const double limit = tolerance * std::sqrt(dist2(lo, hi));
+  std::vector<int> todo;
+  for (std::size_t seed = 0; seed < np; ++seed) {
+    if (piece_facet_[seed] >= 0) continue;
+    const int f = static_cast<int>(facet_plane_.size());
+    const Plane& pl = piece_plane_[seed];
+    facet_plane_.push_back(pl);
+    piece_facet_[seed] = f;
+    if (!(limit > 0)) continue;
+    // The seed's plane, as a unit normal through its first point (rounded: the
+    // tolerance is far above the error).
+    const double u[3] = {pl[1][0] - pl[0][0], pl[1][1] - pl[0][1], pl[1][2] - pl[0][2]};
+    const double w[3] = {pl[2][0] - pl[0][0], pl[2][1] - pl[0][1], pl[2][2] - pl[0][2]};
+    double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& c : n) c /= len;
+    auto near_plane = [&](std::size_t q) {
+      for (VertexId v : corners[q]) {
+        const double* x = mesh.point(v);
+        if (std::fabs(n[0] * (x[0] - pl[0][0]) + n[1] * (x[1] - pl[0][1]) + n[2] * (x[2] - pl[0][2])) > limit) return false;
+      }
+      return true;
+    };
+    todo.assign(1, static_cast<int>(seed));
+    while (!todo.empty()) {
+      const auto p = static_cast<std::size_t>(todo.back());
+      todo.pop_back();
+      for (int q : next[p]) {
+        const auto uq = static_cast<std::size_t>(q);
+        if (piece_facet_[uq] >= 0 || !near_plane(uq)) continue;
+        piece_facet_[uq] = f;
+        todo.push_back(q);
+      }
+    }
+  }
+}
 
 void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
   // The input segments out of each vertex, as unit directions.
@@ -272,18 +346,18 @@ bool Domain::strictly_inside(const double* x, VertexId near) const {
       if (loc.outside) return false;  // strictly beyond a hull triangle
       // x is in the closure of this tet of the input's triangulation, so inside the
       // closed hull; it is on the hull's boundary only on a face, edge or vertex of the
-      // tet there, which lies in a facet through one of the tet's vertices.
+      // tet there, which lies in a piece through one of the tet's vertices.
       const VertexId* v = input_.vertices(loc.tet);
       walk_hint_ = v[0];
       for (int i = 0; i < 4; ++i)
-        for (int f : input_facets_[v[i]]) {
-          const auto& p = facet_plane_[static_cast<std::size_t>(f)];
+        for (int f : input_pieces_[v[i]]) {
+          const auto& p = piece_plane_[static_cast<std::size_t>(f)];
           if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != Sign::Negative) return false;
         }
       return true;
     }
   }
-  for (const auto& p : facet_plane_)
+  for (const auto& p : piece_plane_)
     if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) != Sign::Negative) return false;
   return true;
 }
@@ -304,9 +378,9 @@ bool Domain::inside_or_on(const double* x, int skip, VertexId near) const {
 }
 
 bool Domain::all_below(const double* x, int skip) const {
-  for (std::size_t f = 0; f < facet_plane_.size(); ++f) {
-    if (static_cast<int>(f) == skip) continue;
-    const auto& p = facet_plane_[f];
+  for (std::size_t f = 0; f < piece_plane_.size(); ++f) {
+    if (piece_facet_[f] == skip) continue;
+    const auto& p = piece_plane_[f];
     if (predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x) == predicates::Sign::Positive) return false;
   }
   return true;

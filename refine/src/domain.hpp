@@ -11,9 +11,23 @@
 // Those tets are not part of the domain ("flat boundary tets": never queued, never
 // written); the faces between them and the domain's tets are subfacets like hull
 // triangles. Subsegments are kept explicitly for the same reason.
+//
+// Nearly coplanar facets. Rounded input (a box rotated about two axes, say) leaves a
+// planar face's corners a rounding error off one plane: its hull triangles fold by
+// 1e-16 or so, and taken literally each triangle is a facet of its own, the fold a
+// segment, and a 1 x 0.02 face has a 1.1-degree input angle at each corner, which
+// boundary refinement resolves only by splitting without end. So, as TetGen does (its
+// -T), hull triangles within a coplanarity tolerance of each other form one facet:
+// exactly coplanar groups ("pieces") are grown, across hull edges, into the facet of
+// the first piece while every vertex of the next piece is within tolerance * the
+// input's bounding-box diagonal of that piece's plane. The pieces' planes still define
+// the domain exactly (the hull tests below); a facet's plane, for points placed on it,
+// is its first piece's, and the tets between rounded facet points and the true hull
+// are flat as above, of a thickness at most the tolerance.
 
 #include <array>
 #include <cstdint>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -100,8 +114,10 @@ class PairTable {
 
 class Domain {
  public:
-  // Reads facets and segments from the hull of mesh (dimension 3). O(n).
-  void init(const core::Delaunay& mesh);
+  // Reads facets and segments from the hull of mesh (dimension 3). coplanar_tolerance
+  // (>= 0; 0: exactly coplanar only): relative to the bounding-box diagonal, how far off
+  // a facet's plane its hull triangles may be. O(n) (O(n log n) with merges).
+  void init(const core::Delaunay& mesh, double coplanar_tolerance = 0);
 
   // near: a vertex next to v (where its insertion was hinted), whose whereabouts in the
   // input's triangulation start the walks for points near v.
@@ -138,6 +154,11 @@ class Domain {
   std::size_t num_facets() const { return facet_plane_.size(); }
   // Three input points spanning facet f's plane, oriented so the domain is negative.
   const std::array<std::array<double, 3>, 3>& facet_plane(int f) const { return facet_plane_[static_cast<std::size_t>(f)]; }
+  // The exactly coplanar groups of hull triangles: their planes bound the domain (the
+  // tests above), and each belongs to one facet (several when nearly coplanar).
+  std::size_t num_pieces() const { return piece_plane_.size(); }
+  const std::array<std::array<double, 3>, 3>& piece_plane(int p) const { return piece_plane_[static_cast<std::size_t>(p)]; }
+  int piece_facet(int p) const { return piece_facet_[static_cast<std::size_t>(p)]; }
 
   // Subsegments: registered vertex pairs on a segment.
   static std::uint64_t key(VertexId a, VertexId b) {
@@ -180,14 +201,18 @@ class Domain {
   std::size_t num_subsegments() const { return subsegments_.size(); }
 
  private:
+  using Plane = std::array<std::array<double, 3>, 3>;
   std::vector<Feature> features_;
   std::vector<std::vector<int>> input_facets_;  // per input vertex (empty: interior)
+  std::vector<std::vector<int>> input_pieces_;  // per input vertex, the pieces through it
   std::vector<std::array<int, 2>> segment_facets_;
-  std::vector<std::array<std::array<double, 3>, 3>> facet_plane_;
+  std::vector<Plane> facet_plane_;
+  std::vector<Plane> piece_plane_;
+  std::vector<int> piece_facet_;
   PairTable subsegments_;
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do
-  // to the mesh's own hull.
+  // to the mesh's own hull. (Counted in pieces, the planes the plain test runs over.)
   static constexpr std::size_t kWalkFacets = 32;
   core::Delaunay input_;
   bool walk_ = false;
@@ -199,7 +224,11 @@ class Domain {
   VertexId walk_start(VertexId near) const {
     return near < input_near_.size() && input_near_[near] != core::kNone ? input_near_[near] : walk_hint_;
   }
-  bool all_below(const double* x, int skip) const;  // the O(facets) test
+  bool all_below(const double* x, int skip) const;  // the O(pieces) test
+  // Facets from pieces (piece_facet_, facet_plane_); ghosts: the hull triangles, index:
+  // their positions, piece_of: each one's piece.
+  void group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts, const std::unordered_map<TetId, int>& index,
+                    const std::vector<int>& piece_of, double tolerance);
   std::vector<double> protect_radius_;  // per vertex (input vertices only), 0: none
   // The protected vertices' centres and radii as a k-d tree (implicit, median splits):
   // the balls are disjoint, so only the nearest centre can hold a point.

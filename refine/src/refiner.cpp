@@ -79,6 +79,7 @@ void validate(const RefineParams& p) {
   if (!(p.gamma >= 0 && p.gamma <= 1)) bad("gamma must be in [0, 1]");
   if (!(p.delta > 0 && p.delta <= 1)) bad("delta must be in (0, 1]");
   if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
+  if (!(p.coplanar_tolerance >= 0 && p.coplanar_tolerance < 1)) bad("coplanar_tolerance must be in [0, 1)");
   if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))
     bad("min_dihedral_deg must be in [0, 70.5) (no tet has a larger minimum dihedral angle)");
 }
@@ -161,8 +162,11 @@ class Engine {
     const auto start = std::chrono::steady_clock::now();
     if (m_.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
     m_.set_debug_checks(p_.debug_checks);
-    domain_.init(m_);
+    domain_.init(m_, p_.coplanar_tolerance);
     stats_.protected_vertices = domain_.num_protected();
+    stats_.facets = domain_.num_facets();
+    stats_.facet_pieces = domain_.num_pieces();
+    stats_.segments = domain_.num_segments();
     gen_.assign(m_.tet_capacity(), 0);
     balls_.assign(m_.tet_capacity(), kNotCached);
     flat_.assign(m_.tet_capacity(), 0);

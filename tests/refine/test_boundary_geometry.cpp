@@ -107,11 +107,12 @@ TEST(BoundaryGeometry, DiametralBallsEqualAnExactOracleNearTheSphere) {
 }  // namespace
 
 namespace {
-// Exact oracles for Domain's hull tests: every facet plane in turn.
+// Exact oracles for Domain's hull tests: every piece's plane in turn (skip: a facet,
+// all of whose pieces are skipped).
 bool all_facets(const snowglobe::refine::detail::Domain& d, const double* x, int skip, bool strict) {
-  for (std::size_t f = 0; f < d.num_facets(); ++f) {
-    if (static_cast<int>(f) == skip) continue;
-    const auto& p = d.facet_plane(static_cast<int>(f));
+  for (std::size_t f = 0; f < d.num_pieces(); ++f) {
+    if (d.piece_facet(static_cast<int>(f)) == skip) continue;
+    const auto& p = d.piece_plane(static_cast<int>(f));
     const auto s = snowglobe::predicates::orient3d(p[0].data(), p[1].data(), p[2].data(), x);
     if (strict ? s != snowglobe::predicates::Sign::Negative : s == snowglobe::predicates::Sign::Positive) return false;
   }
@@ -122,8 +123,11 @@ bool all_facets(const snowglobe::refine::detail::Domain& d, const double* x, int
 // With many facets Domain answers "inside the hull" by a walk in the input's
 // triangulation and the facets at the tet found; it must agree with the plain test over
 // every facet, notably for points on the hull (hull triangles' rounded interior points,
-// their vertices, edge midpoints) and a rounding error either side.
-TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
+// their vertices, edge midpoints) and a rounding error either side. Also with facets
+// grown from several nearly coplanar pieces (a tolerance of 0.01 merges some of these).
+class DomainHullTests : public ::testing::TestWithParam<double> {};
+INSTANTIATE_TEST_SUITE_P(BoundaryGeometry, DomainHullTests, ::testing::Values(0.0, 0.01));
+TEST_P(DomainHullTests, EqualTheTestOverEveryPiece) {
   namespace sc = snowglobe::core;
   snowglobe::testing::Rng rng(snowglobe::testing::test_seed(31));
   std::vector<double> xyz;
@@ -137,8 +141,13 @@ TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
   sc::Delaunay dt;
   dt.insert_range(xyz);
   snowglobe::refine::detail::Domain d;
-  d.init(dt);
-  ASSERT_GT(d.num_facets(), 32u) << "the walk is used only above 32 facets";
+  d.init(dt, GetParam());
+  ASSERT_GT(d.num_pieces(), 32u) << "the walk is used only above 32 pieces";
+  if (GetParam() > 0) {
+    ASSERT_LT(d.num_facets(), d.num_pieces()) << "nothing merged";
+  } else {
+    ASSERT_EQ(d.num_facets(), d.num_pieces());
+  }
   std::vector<std::array<double, 3>> queries;
   for (sc::TetId t = 0; t < dt.tet_capacity(); ++t) {
     if (dt.is_dead(t) || !dt.is_ghost(t)) continue;
@@ -167,9 +176,54 @@ TEST(BoundaryGeometry, DomainHullTestsEqualTheTestOverEveryFacet) {
     for (int skip : {0, static_cast<int>(rng.integer(0, static_cast<long>(d.num_facets()) - 1))})
       disagree += d.inside_or_on(q.data(), skip) != all_facets(d, q.data(), skip, false);
   }
-  std::printf("%zu facets, %zu queries, %zu on the hull\n", d.num_facets(), queries.size(), on_boundary);
+  std::printf("%zu facets (%zu pieces), %zu queries, %zu on the hull\n", d.num_facets(), d.num_pieces(), queries.size(), on_boundary);
   EXPECT_GT(on_boundary, 100u);
   EXPECT_EQ(disagree, 0u);
+}
+
+// A thin box rotated about two axes: its rectangles' corners are a rounding error off
+// one plane, so each splits into two exactly planar triangles (pieces). Within the
+// coplanarity tolerance they are the box's six facets again, with twelve segments and
+// no small input angle; taken exactly, the diagonals are segments at 1.1 degrees to the
+// long edges, and their corners acute.
+TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
+  namespace sc = snowglobe::core;
+  std::vector<double> xyz;
+  for (double x : {0.0, 1.0})
+    for (double y : {0.0, 1.0})
+      for (double z : {0.0, 0.02}) xyz.insert(xyz.end(), {x, y, z});
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(33));
+  for (int i = 0; i < 20; ++i) xyz.insert(xyz.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 0.02)});
+  const double a = 0.3, b = 0.5;
+  for (std::size_t i = 0; i < xyz.size(); i += 3) {
+    double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2];
+    const double x1 = std::cos(a) * x - std::sin(a) * y, y1 = std::sin(a) * x + std::cos(a) * y;
+    x = x1, y = y1;
+    xyz[i] = x, xyz[i + 1] = std::cos(b) * y - std::sin(b) * z, xyz[i + 2] = std::sin(b) * y + std::cos(b) * z;
+  }
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  snowglobe::refine::detail::Domain exact, merged;
+  exact.init(dt, 0);
+  merged.init(dt, 1e-8);
+  std::printf("exactly: %zu facets, %zu segments, %zu acute vertices; within 1e-8: %zu facets of %zu pieces, %zu segments\n",
+              exact.num_facets(), exact.num_segments(), exact.num_protected(), merged.num_facets(), merged.num_pieces(),
+              merged.num_segments());
+  ASSERT_GT(exact.num_facets(), 6u) << "the rotation left the faces planar: the test tests nothing";
+  EXPECT_EQ(exact.num_pieces(), exact.num_facets());
+  EXPECT_GT(exact.num_protected(), 0u);
+  EXPECT_EQ(merged.num_facets(), 6u);
+  EXPECT_EQ(merged.num_pieces(), exact.num_pieces());
+  EXPECT_EQ(merged.num_segments(), 12u);
+  EXPECT_EQ(merged.num_protected(), 0u);
+  // Each corner is on three facets, whatever pieces it is on.
+  for (sc::VertexId v = 0; v < 8; ++v) {
+    int on = 0;
+    for (std::size_t f = 0; f < merged.num_facets(); ++f) on += merged.on_facet(v, static_cast<int>(f));
+    EXPECT_EQ(on, 3) << "corner " << v;
+  }
+  // The hull tests are still the exact hull's: every input point is inside or on it.
+  for (std::size_t i = 0; i < xyz.size(); i += 3) EXPECT_TRUE(merged.inside_or_on(&xyz[i])) << "point " << i / 3;
 }
 
 namespace {

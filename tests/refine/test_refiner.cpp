@@ -338,6 +338,54 @@ TEST(Refiner, FacetsThatAreNotAxisParallel) {
     }
 }
 
+// A 1 x 1 x 0.02 box rotated about two axes: its faces' corners are a rounding error
+// off one plane. Taken exactly, each face was two facets folded along a diagonal, the
+// fold a segment at 1.1 degrees to the long edges, and boundary splitting never ended
+// (millions of splits into the budget). Merged within the coplanarity tolerance, the
+// refinement needs about as many vertices as for the same points unrotated.
+TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
+  const std::uint64_t seed = st::test_seed(3);
+  const std::vector<double> flat = box_points(100, seed, 1, 1, 0.02);
+  std::vector<double> rotated = flat;
+  const double a = 0.3, b = 0.5;
+  for (std::size_t i = 0; i < rotated.size(); i += 3) {
+    const double x = rotated[i], y = rotated[i + 1], z = rotated[i + 2];
+    const double x1 = std::cos(a) * x - std::sin(a) * y, y1 = std::sin(a) * x + std::cos(a) * y;
+    rotated[i] = x1, rotated[i + 1] = std::cos(b) * y1 - std::sin(b) * z, rotated[i + 2] = std::sin(b) * y1 + std::cos(b) * z;
+  }
+  std::size_t vertices[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    sc::Delaunay dt;
+    dt.insert_range(k == 0 ? flat : rotated);
+    sr::RefineParams params;
+    params.max_steiner = 30'000;  // 6-7 thousand are needed; the exact facets ran past 5 million
+    const sr::RefineResult r = sr::refine(dt, params);
+    std::printf("%s: %zu facets of %zu pieces, %zu vertices, %zu flat boundary tets left out, %.2f s\n",
+                k == 0 ? "axis-parallel" : "rotated", static_cast<std::size_t>(r.stats.facets),
+                static_cast<std::size_t>(r.stats.facet_pieces), dt.num_vertices(), r.flat_boundary_tets.size(), r.stats.seconds);
+    ASSERT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.stats.facets, 6u);
+    EXPECT_EQ(r.stats.segments, 12u);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.slivers, 0u);
+    EXPECT_EQ(r.stats.unfixable, 0u);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    double flat_volume = 0, total = 0;
+    dt.for_each_finite_tet([&](sc::TetId t) {
+      const sc::VertexId* v = dt.vertices(t);
+      total += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
+    });
+    for (sc::TetId t : r.flat_boundary_tets) {
+      const sc::VertexId* v = dt.vertices(t);
+      flat_volume += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
+    }
+    EXPECT_LT(flat_volume, 1e-12 * total);
+    vertices[k] = dt.num_vertices();
+  }
+  EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
+  EXPECT_GT(static_cast<double>(vertices[1]), 0.9 * static_cast<double>(vertices[0]));
+}
+
 TEST(Refiner, BudgetStopsTheLoop) {
   sc::Delaunay dt;
   dt.insert_range(box_points(100, 2));

@@ -77,6 +77,14 @@ struct RefineParams {
   // balls of nearby subfacets and subsegments (constraints of the optimizer), instead of
   // proposing points the engine rejects for encroaching.
   bool boundary_constraints = true;
+  // Hull triangles this close to coplanar form one facet (TetGen's -T): the largest
+  // distance of a facet's vertices from its plane, relative to the input's bounding-box
+  // diagonal. 0: exactly coplanar triangles only. Rounded input (a box rotated about two
+  // axes) otherwise has facets folded by 1e-16 along their diagonals, and those folds
+  // become segments meeting the edges at small angles (refinement then never ends on a
+  // thin box). Tets thinner than this between the facet and the true hull are left out
+  // as flat boundary tets.
+  double coplanar_tolerance = 1e-8;
   std::size_t max_steiner = 5'000'000;  // insertion budget
   std::uint64_t seed = 1;               // Li–Teng's random points
   bool debug_checks = false;            // full validity check after every insertion (tests)
@@ -127,6 +135,9 @@ struct FinalQuality {
 struct RefineStats {
   std::uint64_t steiner = 0;           // vertices inserted
   std::uint64_t by_branch[kBranchCount] = {};
+  // The domain read off the hull: facets, the exactly planar pieces they were grown
+  // from (more than facets when RefineParams::coplanar_tolerance merged some), segments.
+  std::uint64_t facets = 0, facet_pieces = 0, segments = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
