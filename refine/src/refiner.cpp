@@ -300,13 +300,17 @@ class Engine {
     encroached(x, v[0], segs, tris);
     if (!segs.empty() || !tris.empty()) {
       ++stats_.rejected_encroaching;
-      bool any = false;
-      for (const Key3& k : segs)
-        if (!refused_.count(k)) segments_.push_back({k, true}), any = true;
-      for (const Key3& k : tris)
-        if (!refused_.count(k)) facets_.push_back({k, true}), any = true;
-      if (any) queue_.push(e);
-      else ++stats_.unfixable;
+      // One element is split, the one x lies deepest inside (a subsegment before any
+      // subfacet, as Ruppert), and the tet is tried again: that split often removes the
+      // tet or the other encroachments. Splitting all of them at once made 2-4% more
+      // vertices with every strategy (bench_refine inputs, 2026-12-23).
+      const Key3 k = deepest(x, segs, tris);
+      if (k[0] == kNone) {
+        ++stats_.unfixable;
+        return;
+      }
+      (k[2] == kNone ? segments_ : facets_).push_back({k, true});
+      queue_.push(e);
       return;
     }
     insert(pl.point, pl.branch, e.key, v[0], Feature{});
@@ -364,6 +368,33 @@ class Engine {
         if (first_time(k) && detail::in_diametral_ball(m_.point(a), m_.point(b), x)) segs.push_back(k);
       }
     }
+  }
+
+  // Of the elements x encroaches and that are not refused, the subsegment or else the
+  // subfacet whose diametral ball x lies deepest in (by the distance to its centre over
+  // its radius; ties: the first), or {kNone}.
+  Key3 deepest(const double* x, const std::vector<Key3>& segs, const std::vector<Key3>& tris) const {
+    Key3 best = {kNone, kNone, kNone};
+    double depth = kInf;
+    for (const auto* list : {&segs, &tris}) {
+      for (const Key3& k : *list) {
+        if (refused_.count(k)) continue;
+        P3 c;
+        double r;
+        if (k[2] == kNone) {
+          const double *a = m_.point(k[0]), *b = m_.point(k[1]);
+          for (int i = 0; i < 3; ++i) c[static_cast<std::size_t>(i)] = 0.5 * (a[i] + b[i]);
+          r = 0.5 * std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+        } else if (!triangle_circumcircle(m_.point(k[0]), m_.point(k[1]), m_.point(k[2]), c, r)) {
+          r = 0;
+        }
+        // (A subfacet without a circumcircle in doubles is still encroached: last.)
+        const double d = r > 0 ? std::hypot(c[0] - x[0], c[1] - x[1], c[2] - x[2]) / r : 1e300;
+        if (d < depth) depth = d, best = k;
+      }
+      if (best[0] != kNone) return best;
+    }
+    return best;
   }
 
   // A domain tet (finite, not flat), and whether facet f of domain tet t is a subfacet

@@ -946,7 +946,7 @@ TEST(Refiner, SmallInputAnglesEndWithPoorTetsOnlyAtTheirVertices) {
       ++poor;
       bool near = false;
       for (int i = 0; i < 4 && !near; ++i)
-        for (const AcuteVertex& a : acute) near |= dist(dt.point(v[i]), a) <= 1.5 * a.r;
+        for (const AcuteVertex& a : acute) near |= dist(dt.point(v[i]), a) <= 1.5 * a.r * (1 + 1e-12);  // (a rounded piece midpoint)
       away += !near;
     });
     EXPECT_GT(poor, 0u) << "no tet left poor: the test no longer sees the small angles";
