@@ -6,13 +6,15 @@
 // The loop: encroached boundary elements first (subsegments, then subfacets), then the
 // poor tet with the shortest shortest edge. A poor tet's Steiner point comes from the
 // strategy; if it lies outside the domain or inside the diametral ball of a subsegment
-// or subfacet, it is rejected and the encroached elements are split instead (Ruppert,
-// Shewchuk): subsegments at their midpoints, subfacets at their circumcentres (or, when
-// that circumcentre encroaches a subsegment, the subsegment). So every vertex stays in
-// the domain.
+// or subfacet, it is rejected and an encroached element is split instead (Ruppert,
+// Shewchuk): the one the point lies deepest in, a subsegment before a subfacet, after
+// which the tet is tried again; subsegments at their midpoints, subfacets at their
+// circumcentres (or, when that circumcentre encroaches a subsegment, the subsegment).
+// So every vertex stays in the domain.
 //
 // The boundary is read off the initial mesh with exact predicates: facets are maximal
-// coplanar groups of hull triangles, segments the hull edges between two facets; every
+// groups of hull triangles coplanar within RefineParams::coplanar_tolerance (exactly
+// coplanar when 0), segments the hull edges between two facets; every
 // vertex remembers the facet or segment it was placed on. A boundary Steiner point is
 // snapped to a double exactly on its facet or segment when there is one within a few
 // ulps (always on axis-parallel facets, rarely on others); otherwise it stays a rounding
