@@ -262,6 +262,9 @@ int run_mesh(const std::vector<std::string>& args) {
     std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g)",
                 static_cast<unsigned long long>(st.facet_pieces), params.coplanar_tolerance);
   std::printf("\n");
+  if (st.points_put_on_facets)
+    std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",
+                static_cast<unsigned long long>(st.points_put_on_facets));
   print_duplicates(input, points, dt);
   std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g, delta %g\n",
               rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma,

@@ -21,6 +21,10 @@ int find(std::vector<int>& parent, int x) {
 
 void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   using predicates::Sign;
+  segment_facets_.clear();
+  subsegments_ = PairTable{};
+  near_vertices_ = 0;
+  const double limit = coplanar_tolerance * bounding_diagonal(mesh);
   std::vector<TetId> ghosts;
   std::unordered_map<TetId, int> index;
   for (TetId t = 0; t < mesh.tet_capacity(); ++t)
@@ -64,7 +68,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
     }
     piece_of[i] = root_piece[static_cast<std::size_t>(r)];
   }
-  group_pieces(mesh, ghosts, index, piece_of, coplanar_tolerance);
+  group_pieces(mesh, ghosts, index, piece_of, limit);
   std::vector<int> facet_of(ghosts.size());
   for (std::size_t i = 0; i < ghosts.size(); ++i) facet_of[i] = piece_facet_[static_cast<std::size_t>(piece_of[i])];
   features_.assign(mesh.vertex_capacity(), Feature{});
@@ -81,7 +85,10 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       add_once(input_pieces_[v[k]], piece_of[i]);
     }
   }
-  // Hull edges between two facets are the input segments.
+  if (limit > 0) attach_near_vertices(mesh, limit);
+  // Hull edges between two facets are the input segments (with the vertices that
+  // attach_near_vertices put on them).
+  std::vector<VertexId> on_edge;
   for (std::size_t i = 0; i < ghosts.size(); ++i) {
     const TetId g = ghosts[i];
     const VertexId* v = mesh.vertices(g);
@@ -91,8 +98,12 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       const auto j = static_cast<std::size_t>(index[h]);
       if (facet_of[j] == facet_of[i] || h < g) continue;
       const VertexId a = v[(k + 1) % 3], b = v[(k + 2) % 3];
-      subsegments_.set(key(a, b), static_cast<std::uint32_t>(segment_facets_.size()));
+      const auto seg = static_cast<std::uint32_t>(segment_facets_.size());
       segment_facets_.push_back({facet_of[i], facet_of[j]});
+      if (limit > 0) vertices_along(mesh, a, b, facet_of[i], facet_of[j], limit, on_edge);
+      VertexId from = a;
+      for (VertexId w : on_edge) subsegments_.set(key(from, w), seg), from = w;
+      subsegments_.set(key(from, b), seg);
     }
   }
   protect_acute_vertices(mesh);
@@ -146,21 +157,18 @@ void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int
 
 void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts,
                           const std::unordered_map<TetId, int>& index, const std::vector<int>& piece_of,
-                          double tolerance) {
+                          double limit) {
   const std::size_t np = piece_plane_.size();
   piece_facet_.assign(np, -1);
   facet_plane_.clear();
   // Pieces adjacent across hull edges, and each piece's vertices.
   std::vector<std::vector<int>> next(np);
   std::vector<std::vector<VertexId>> corners(np);
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (std::size_t i = 0; i < ghosts.size(); ++i) {
     const auto p = static_cast<std::size_t>(piece_of[i]);
     const VertexId* v = mesh.vertices(ghosts[i]);
     for (int k = 0; k < 3; ++k) {
       corners[p].push_back(v[k]);
-      const double* x = mesh.point(v[k]);
-      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], x[c]), hi[c] = std::max(hi[c], x[c]);
       const int q = piece_of[static_cast<std::size_t>(index.at(core::tet_of(mesh.neighbors(ghosts[i])[k])))];
       if (q != piece_of[i]) next[p].push_back(q);
     }
@@ -173,7 +181,6 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
     std::sort(n.begin(), n.end());
     n.erase(std::unique(n.begin(), n.end()), n.end());
   }
-  const double limit = tolerance * std::sqrt(dist2(lo, hi));
   std::vector<int> todo;
   for (std::size_t seed = 0; seed < np; ++seed) {
     if (piece_facet_[seed] >= 0) continue;
@@ -208,6 +215,112 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
       }
     }
   }
+}
+
+double Domain::bounding_diagonal(const core::Delaunay& mesh) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (VertexId v = 0; v < mesh.vertex_capacity(); ++v) {
+    if (!mesh.in_mesh(v)) continue;
+    const double* x = mesh.point(v);
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], x[c]), hi[c] = std::max(hi[c], x[c]);
+  }
+  return lo[0] <= hi[0] ? std::sqrt(dist2(lo, hi)) : 0.0;
+}
+
+namespace {
+// Facet f's plane as a unit normal n and offset d (rounded; the tolerances using it are
+// far above the error).
+void unit_plane(const std::array<std::array<double, 3>, 3>& p, double n[3], double& d) {
+  const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+  const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+  n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (int k = 0; k < 3; ++k) n[k] /= len;
+  d = n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2];
+}
+}  // namespace
+
+void Domain::attach_near_vertices(const core::Delaunay& mesh, double limit) {
+  std::vector<std::array<double, 4>> planes(facet_plane_.size());
+  for (std::size_t f = 0; f < planes.size(); ++f) unit_plane(facet_plane_[f], planes[f].data(), planes[f][3]);
+  auto near_plane = [&](const double* x, int f) {
+    const auto& q = planes[static_cast<std::size_t>(f)];
+    return std::fabs(q[0] * x[0] + q[1] * x[1] + q[2] * x[2] - q[3]) <= limit;
+  };
+  // A vertex within the tolerance of a facet is a Delaunay neighbour of a vertex on the
+  // facet (nothing lies between it and the facet): the candidates are the facets of its
+  // neighbours, in rounds until none is added (a point in the middle of a face's grid
+  // may have only such points around it). Each round decides from the lists of the one
+  // before: the result does not depend on the vertex order.
+  std::vector<std::vector<int>> extra(input_facets_.size());
+  std::vector<std::uint8_t> joined(input_facets_.size(), 0);
+  std::vector<VertexId> nbrs;
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (VertexId v = 0; v < input_facets_.size(); ++v) {
+      if (!mesh.in_mesh(v)) continue;
+      mesh.incident_vertices(v, nbrs);
+      const double* x = mesh.point(v);
+      const auto& own = input_facets_[v];
+      for (VertexId w : nbrs) {
+        if (w == core::kGhost || w >= input_facets_.size()) continue;
+        for (int f : input_facets_[w]) {
+          if (std::find(own.begin(), own.end(), f) != own.end() || std::find(extra[v].begin(), extra[v].end(), f) != extra[v].end())
+            continue;
+          if (near_plane(x, f)) extra[v].push_back(f);
+        }
+      }
+    }
+    for (VertexId v = 0; v < extra.size(); ++v) {
+      if (extra[v].empty()) continue;
+      auto& own = input_facets_[v];
+      own.insert(own.end(), extra[v].begin(), extra[v].end());
+      extra[v].clear();
+      changed = true;
+      if (!joined[v]) joined[v] = 1, ++near_vertices_;
+      // An interior point a rounding error from the boundary is on it, as hull vertices
+      // are; left inside, it would be a feature of that size.
+      features_[v] = {Feature::Input, 0};
+    }
+  }
+}
+
+void Domain::vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,
+                            std::vector<VertexId>& out) const {
+  out.clear();
+  // Candidates: vertices on both facets next to a or b in the mesh, and, from those found,
+  // their neighbours (a chain of such points along the edge).
+  const double *pa = mesh.point(a), *pb = mesh.point(b);
+  const double e[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+  const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  std::vector<std::pair<double, VertexId>> found;
+  std::vector<VertexId> todo{a, b}, nbrs;
+  std::vector<VertexId> seen{a, b};
+  auto on_both = [&](VertexId v) {
+    if (v >= input_facets_.size()) return false;
+    const auto& fs = input_facets_[v];
+    return std::find(fs.begin(), fs.end(), f) != fs.end() && std::find(fs.begin(), fs.end(), g) != fs.end();
+  };
+  while (!todo.empty()) {
+    const VertexId u = todo.back();
+    todo.pop_back();
+    mesh.incident_vertices(u, nbrs);
+    for (VertexId w : nbrs) {
+      if (w == core::kGhost || std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
+      seen.push_back(w);
+      if (!on_both(w)) continue;
+      const double* x = mesh.point(w);
+      const double r[3] = {x[0] - pa[0], x[1] - pa[1], x[2] - pa[2]};
+      const double t = (r[0] * e[0] + r[1] * e[1] + r[2] * e[2]) / ee;
+      if (!(t > 0 && t < 1)) continue;
+      const double off[3] = {r[0] - t * e[0], r[1] - t * e[1], r[2] - t * e[2]};
+      if (off[0] * off[0] + off[1] * off[1] + off[2] * off[2] > limit * limit) continue;
+      found.push_back({t, w});
+      todo.push_back(w);
+    }
+  }
+  std::sort(found.begin(), found.end());
+  for (const auto& [t, w] : found) out.push_back(w);
 }
 
 void Domain::protect_acute_vertices(const core::Delaunay& mesh) {

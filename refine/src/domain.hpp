@@ -23,7 +23,10 @@
 // input's bounding-box diagonal of that piece's plane. The pieces' planes still define
 // the domain exactly (the hull tests below); a facet's plane, for points placed on it,
 // is its first piece's, and the tets between rounded facet points and the true hull
-// are flat as above, of a thickness at most the tolerance.
+// are flat as above, of a thickness at most the tolerance. Likewise input points within
+// the tolerance of a facet (grid points meant for a rotated box's faces, which rounding
+// leaves a hair inside the hull) are on it, and those within it of a segment split the
+// segment there.
 
 #include <array>
 #include <cstdint>
@@ -172,6 +175,11 @@ class Domain {
     if (!on_segment_end(a) || !on_segment_end(b)) return -1;
     return subsegments_.find(key(a, b));
   }
+  // f(a, b) for every subsegment ab.
+  template <class F>
+  void for_each_subsegment(F f) const {
+    subsegments_.for_each([&](std::uint64_t k, std::uint32_t) { f(static_cast<VertexId>(k >> 32), static_cast<VertexId>(k & 0xFFFFFFFFu)); });
+  }
   // ab (a subsegment of segment s) was split at m.
   void split_subsegment(VertexId a, VertexId b, VertexId m, int s);
 
@@ -199,6 +207,9 @@ class Domain {
   bool split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const;
   std::size_t num_segments() const { return segment_facets_.size(); }
   std::size_t num_subsegments() const { return subsegments_.size(); }
+  // Input vertices that attach_near_vertices put on a further facet (interior ones onto
+  // the boundary).
+  std::size_t num_near_vertices() const { return near_vertices_; }
 
  private:
   using Plane = std::array<std::array<double, 3>, 3>;
@@ -210,6 +221,7 @@ class Domain {
   std::vector<Plane> piece_plane_;
   std::vector<int> piece_facet_;
   PairTable subsegments_;
+  std::size_t near_vertices_ = 0;
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do
   // to the mesh's own hull. (Counted in pieces, the planes the plain test runs over.)
@@ -225,10 +237,20 @@ class Domain {
     return near < input_near_.size() && input_near_[near] != core::kNone ? input_near_[near] : walk_hint_;
   }
   bool all_below(const double* x, int skip) const;  // the O(pieces) test
+  static double bounding_diagonal(const core::Delaunay& mesh);
+  // Input vertices within limit of the plane of a facet at a neighbouring hull vertex
+  // join that facet (interior ones become boundary vertices): rounding leaves points
+  // meant for a face or an edge (a grid on a rotated box's faces) a hair inside the
+  // hull or off its hull triangles' planes.
+  void attach_near_vertices(const core::Delaunay& mesh, double limit);
+  // The vertices on facets f and g within limit of the line of hull edge ab and strictly
+  // between a and b, in order from a: the subsegments of ab run through them.
+  void vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,
+                      std::vector<VertexId>& out) const;
   // Facets from pieces (piece_facet_, facet_plane_); ghosts: the hull triangles, index:
   // their positions, piece_of: each one's piece.
   void group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts, const std::unordered_map<TetId, int>& index,
-                    const std::vector<int>& piece_of, double tolerance);
+                    const std::vector<int>& piece_of, double limit);
   std::vector<double> protect_radius_;  // per vertex (input vertices only), 0: none
   // The protected vertices' centres and radii as a k-d tree (implicit, median splits):
   // the balls are disjoint, so only the nearest centre can hold a point.

@@ -167,12 +167,19 @@ class Engine {
     stats_.facets = domain_.num_facets();
     stats_.facet_pieces = domain_.num_pieces();
     stats_.segments = domain_.num_segments();
+    stats_.points_put_on_facets = domain_.num_near_vertices();
     gen_.assign(m_.tet_capacity(), 0);
     balls_.assign(m_.tet_capacity(), kNotCached);
     flat_.assign(m_.tet_capacity(), 0);
     std::vector<TetId> all;
     m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
     examine(all);
+    // Subsegments through input points that were put on the boundary (a hair inside the
+    // hull) need not be edges of the mesh yet: missing ones are split like any other.
+    if (domain_.num_near_vertices() > 0)
+      domain_.for_each_subsegment([&](VertexId a, VertexId b) {
+        if (edge_tet(a, b) == kNone) segments_.push_back({seg_key(a, b), true});
+      });
 
     RefineResult result;
     while (true) {

@@ -4,6 +4,7 @@
 // rationals must (snow-globe points sit a relative 1e-9 outside the balls they avoid).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -179,6 +180,71 @@ TEST_P(DomainHullTests, EqualTheTestOverEveryPiece) {
   std::printf("%zu facets (%zu pieces), %zu queries, %zu on the hull\n", d.num_facets(), d.num_pieces(), queries.size(), on_boundary);
   EXPECT_GT(on_boundary, 100u);
   EXPECT_EQ(disagree, 0u);
+}
+
+namespace {
+// A 5 x 5 grid on each face of the unit cube, 200 random points inside, all rotated about
+// three axes: the grid points meant for the faces and edges end up a rounding error
+// inside the hull or off its hull triangles' planes.
+// faces: per grid point, how many faces it was meant for (3 at corners, 2 on edges).
+std::vector<double> rotated_face_grid(std::uint64_t seed, std::vector<int>& faces) {
+  std::vector<double> xyz;
+  faces.clear();
+  for (int i = 0; i <= 4; ++i)
+    for (int j = 0; j <= 4; ++j)
+      for (int k = 0; k <= 4; ++k)
+        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == 4) {
+          xyz.insert(xyz.end(), {i / 4.0, j / 4.0, k / 4.0});
+          faces.push_back((i % 4 == 0) + (j % 4 == 0) + (k % 4 == 0));
+        }
+  snowglobe::testing::Rng rng(seed);
+  for (int i = 0; i < 200; ++i) xyz.insert(xyz.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
+  const double a = 0.7, b = 0.4, c = 0.2;
+  for (std::size_t i = 0; i < xyz.size(); i += 3) {
+    double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2], t;
+    t = std::cos(a) * x - std::sin(a) * y, y = std::sin(a) * x + std::cos(a) * y, x = t;
+    t = std::cos(b) * y - std::sin(b) * z, z = std::sin(b) * y + std::cos(b) * z, y = t;
+    t = std::cos(c) * x - std::sin(c) * z, z = std::sin(c) * x + std::cos(c) * z, x = t;
+    xyz[i] = x, xyz[i + 1] = y, xyz[i + 2] = z;
+  }
+  return xyz;
+}
+}  // namespace
+
+// The rotated face grid: within the coplanarity tolerance every grid point is on the
+// boundary and the points on the cube's edges split its twelve edges into 48
+// subsegments, as without the rotation. Taken exactly, some grid points are interior
+// points a rounding error from a face (features of that size).
+TEST(BoundaryGeometry, PointsARoundingErrorFromTheBoundaryAreOnIt) {
+  namespace sc = snowglobe::core;
+  std::vector<int> faces;
+  const std::vector<double> xyz = rotated_face_grid(snowglobe::testing::test_seed(34), faces);
+  const std::size_t grid = faces.size();
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  snowglobe::refine::detail::Domain exact, merged;
+  exact.init(dt, 0);
+  merged.init(dt, 1e-8);
+  std::size_t on_exact = 0, on_merged = 0, interior = 0;
+  for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+    if (v < grid) on_exact += exact.on_boundary(v), on_merged += merged.on_boundary(v);
+    else interior += merged.on_boundary(v);
+  }
+  std::printf("exactly: %zu of %zu grid points on the boundary, %zu subsegments; within 1e-8: %zu, %zu subsegments, %zu "
+              "points joined a facet\n",
+              on_exact, grid, exact.num_subsegments(), on_merged, merged.num_subsegments(), merged.num_near_vertices());
+  ASSERT_LT(on_exact, grid) << "the rotation left every grid point on the hull: the test tests nothing";
+  EXPECT_EQ(on_merged, grid);
+  EXPECT_EQ(interior, 0u) << "a random interior point was put on the boundary";
+  EXPECT_EQ(merged.num_facets(), 6u);
+  EXPECT_EQ(merged.num_subsegments(), 48u);
+  EXPECT_EQ(merged.num_protected(), 0u);
+  // Each grid point is on as many facets as faces it was meant for.
+  for (sc::VertexId v = 0; v < grid; ++v) {
+    int on = 0;
+    for (std::size_t f = 0; f < merged.num_facets(); ++f) on += merged.on_facet(v, static_cast<int>(f));
+    EXPECT_EQ(on, faces[v]) << "grid point " << v;
+  }
 }
 
 // A thin box rotated about two axes: its rectangles' corners are a rounding error off

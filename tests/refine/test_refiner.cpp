@@ -386,6 +386,48 @@ TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
   EXPECT_GT(static_cast<double>(vertices[1]), 0.9 * static_cast<double>(vertices[0]));
 }
 
+// Grid points on the faces of a cube rotated about three axes: some end up a rounding
+// error inside the hull. Taken as interior points they were features of that size, and
+// refinement ran into the budget; on the boundary, the mesh is about the unrotated one.
+TEST(Refiner, FaceGridRotatedAboutThreeAxes) {
+  const std::uint64_t seed = st::test_seed(35);
+  std::vector<double> plain;
+  for (int i = 0; i <= 4; ++i)
+    for (int j = 0; j <= 4; ++j)
+      for (int k = 0; k <= 4; ++k)
+        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == 4) plain.insert(plain.end(), {i / 4.0, j / 4.0, k / 4.0});
+  st::Rng rng(seed);
+  for (int i = 0; i < 200; ++i) plain.insert(plain.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
+  std::vector<double> rotated = plain;
+  const double a = 0.7, b = 0.4, c = 0.2;
+  for (std::size_t i = 0; i < rotated.size(); i += 3) {
+    double x = rotated[i], y = rotated[i + 1], z = rotated[i + 2], t;
+    t = std::cos(a) * x - std::sin(a) * y, y = std::sin(a) * x + std::cos(a) * y, x = t;
+    t = std::cos(b) * y - std::sin(b) * z, z = std::sin(b) * y + std::cos(b) * z, y = t;
+    t = std::cos(c) * x - std::sin(c) * z, z = std::sin(c) * x + std::cos(c) * z, x = t;
+    rotated[i] = x, rotated[i + 1] = y, rotated[i + 2] = z;
+  }
+  std::size_t vertices[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    sc::Delaunay dt;
+    dt.insert_range(k == 0 ? plain : rotated);
+    sr::RefineParams params;
+    params.max_steiner = 30'000;  // about 2,300 are needed
+    const sr::RefineResult r = sr::refine(dt, params);
+    std::printf("%s: %zu facets, %zu vertices, %.2f s\n", k == 0 ? "axis-parallel" : "rotated",
+                static_cast<std::size_t>(r.stats.facets), dt.num_vertices(), r.stats.seconds);
+    ASSERT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.stats.facets, 6u);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.slivers, 0u);
+    EXPECT_EQ(r.stats.unfixable, 0u);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    vertices[k] = dt.num_vertices();
+  }
+  EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
+  EXPECT_GT(static_cast<double>(vertices[1]), 0.9 * static_cast<double>(vertices[0]));
+}
+
 TEST(Refiner, BudgetStopsTheLoop) {
   sc::Delaunay dt;
   dt.insert_range(box_points(100, 2));

@@ -140,6 +140,9 @@ struct RefineStats {
   // The domain read off the hull: facets, the exactly planar pieces they were grown
   // from (more than facets when RefineParams::coplanar_tolerance merged some), segments.
   std::uint64_t facets = 0, facet_pieces = 0, segments = 0;
+  // Input points within the coplanarity tolerance of a facet they were not a vertex of
+  // (interior points a rounding error inside the hull among them), put on it.
+  std::uint64_t points_put_on_facets = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
