@@ -164,9 +164,15 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
   // Pieces adjacent across hull edges, and each piece's vertices.
   std::vector<std::vector<int>> next(np);
   std::vector<std::vector<VertexId>> corners(np);
+  std::vector<double> area(np, 0.0);
   for (std::size_t i = 0; i < ghosts.size(); ++i) {
     const auto p = static_cast<std::size_t>(piece_of[i]);
     const VertexId* v = mesh.vertices(ghosts[i]);
+    {
+      const double *a = mesh.point(v[0]), *b = mesh.point(v[1]), *c = mesh.point(v[2]);
+      const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      area[p] += std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
+    }
     for (int k = 0; k < 3; ++k) {
       corners[p].push_back(v[k]);
       const int q = piece_of[static_cast<std::size_t>(index.at(core::tet_of(mesh.neighbors(ghosts[i])[k])))];
@@ -181,8 +187,14 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
     std::sort(n.begin(), n.end());
     n.erase(std::unique(n.begin(), n.end()), n.end());
   }
+  // Larger pieces seed facets first: a sliver of nearly collinear points along an edge
+  // has no plane to speak of, and as a seed it would stay a facet of its own; a face's
+  // large piece takes it in.
+  std::vector<std::size_t> order(np);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  if (limit > 0) std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return area[x] > area[y]; });
   std::vector<int> todo;
-  for (std::size_t seed = 0; seed < np; ++seed) {
+  for (std::size_t seed : order) {
     if (piece_facet_[seed] >= 0) continue;
     const int f = static_cast<int>(facet_plane_.size());
     const Plane& pl = piece_plane_[seed];
@@ -483,11 +495,23 @@ bool Domain::inside_or_on(const double* x, int skip, VertexId near) const {
       walk_hint_ = v[0];
       if (!loc.outside) return true;  // in the closed hull: beyond no facet plane
       // Strictly beyond this hull triangle's facet: the answer unless that is `skip`
-      // (a point on skip rounded outwards), where the other facets decide.
-      if (common_facet(v, 3) != skip) return false;
+      // (a point on skip rounded outwards), where the other facets decide. (Its facet is
+      // its piece's: the one piece through its three vertices. Their facet lists may
+      // hold more, the facets they are within the tolerance of.)
+      if (piece_facet_of(v) != skip) return false;
     }
   }
   return all_below(x, skip);
+}
+
+int Domain::piece_facet_of(const VertexId* v) const {
+  for (int p : input_pieces_[v[0]]) {
+    const auto& p1 = input_pieces_[v[1]];
+    const auto& p2 = input_pieces_[v[2]];
+    if (std::find(p1.begin(), p1.end(), p) != p1.end() && std::find(p2.begin(), p2.end(), p) != p2.end())
+      return piece_facet_[static_cast<std::size_t>(p)];
+  }
+  return -1;
 }
 
 bool Domain::all_below(const double* x, int skip) const {

@@ -237,6 +237,8 @@ class Domain {
     return near < input_near_.size() && input_near_[near] != core::kNone ? input_near_[near] : walk_hint_;
   }
   bool all_below(const double* x, int skip) const;  // the O(pieces) test
+  // The facet of the hull triangle with input vertices v[0..2] (of its piece), or -1.
+  int piece_facet_of(const VertexId* v) const;
   static double bounding_diagonal(const core::Delaunay& mesh);
   // Input vertices within limit of the plane of a facet at a neighbouring hull vertex
   // join that facet (interior ones become boundary vertices): rounding leaves points

@@ -187,19 +187,20 @@ namespace {
 // three axes: the grid points meant for the faces and edges end up a rounding error
 // inside the hull or off its hull triangles' planes.
 // faces: per grid point, how many faces it was meant for (3 at corners, 2 on edges).
-std::vector<double> rotated_face_grid(std::uint64_t seed, std::vector<int>& faces) {
+// An n x n grid (n + 1 points a side), rotated by a, b, c.
+std::vector<double> rotated_face_grid(std::uint64_t seed, std::vector<int>& faces, int n = 4, double a = 0.7, double b = 0.4,
+                                      double c = 0.2) {
   std::vector<double> xyz;
   faces.clear();
-  for (int i = 0; i <= 4; ++i)
-    for (int j = 0; j <= 4; ++j)
-      for (int k = 0; k <= 4; ++k)
-        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == 4) {
-          xyz.insert(xyz.end(), {i / 4.0, j / 4.0, k / 4.0});
-          faces.push_back((i % 4 == 0) + (j % 4 == 0) + (k % 4 == 0));
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k)
+        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == n) {
+          xyz.insert(xyz.end(), {static_cast<double>(i) / n, static_cast<double>(j) / n, static_cast<double>(k) / n});
+          faces.push_back((i % n == 0) + (j % n == 0) + (k % n == 0));
         }
   snowglobe::testing::Rng rng(seed);
   for (int i = 0; i < 200; ++i) xyz.insert(xyz.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
-  const double a = 0.7, b = 0.4, c = 0.2;
   for (std::size_t i = 0; i < xyz.size(); i += 3) {
     double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2], t;
     t = std::cos(a) * x - std::sin(a) * y, y = std::sin(a) * x + std::cos(a) * y, x = t;
@@ -245,6 +246,37 @@ TEST(BoundaryGeometry, PointsARoundingErrorFromTheBoundaryAreOnIt) {
     for (std::size_t f = 0; f < merged.num_facets(); ++f) on += merged.on_facet(v, static_cast<int>(f));
     EXPECT_EQ(on, faces[v]) << "grid point " << v;
   }
+}
+
+// Grids of 3 to 6 points a side under 30 rotations: always six facets, every grid point
+// on as many as it was meant for. (Three nearly collinear points along an edge make a
+// hull triangle with no plane to speak of; growing facets from it first left it a
+// facet of its own.)
+TEST(BoundaryGeometry, RotatedFaceGridsHaveSixFacets) {
+  namespace sc = snowglobe::core;
+  snowglobe::testing::Rng rng(snowglobe::testing::test_seed(36));
+  int wrong = 0, points_off = 0;
+  for (int t = 0; t < 30; ++t) {
+    const int n = 3 + t % 4;
+    std::vector<int> faces;
+    const std::vector<double> xyz =
+        rotated_face_grid(static_cast<std::uint64_t>(t), faces, n, rng.uniform(0, 3), rng.uniform(0, 3), rng.uniform(0, 3));
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    snowglobe::refine::detail::Domain d;
+    d.init(dt, 1e-8);
+    if (d.num_facets() != 6) {
+      ++wrong;
+      std::printf("rotation %d (grid %d): %zu facets\n", t, n, d.num_facets());
+    }
+    for (sc::VertexId v = 0; v < faces.size(); ++v) {
+      int on = 0;
+      for (std::size_t f = 0; f < d.num_facets(); ++f) on += d.on_facet(v, static_cast<int>(f));
+      points_off += on != faces[v];
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(points_off, 0);
 }
 
 // A thin box rotated about two axes: its rectangles' corners are a rounding error off
