@@ -155,6 +155,23 @@ void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int
 }
 }  // namespace
 
+namespace {
+// The distance of x from the plane through p[0..2], rounded (relative to p[0], so that
+// far from the origin the error stays that of the differences; the tolerances using it
+// are far above it).
+struct UnitPlane {
+  double n[3], o[3];
+  explicit UnitPlane(const std::array<std::array<double, 3>, 3>& p) {
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int k = 0; k < 3; ++k) n[k] /= len, o[k] = p[0][static_cast<std::size_t>(k)];
+  }
+  double distance(const double* x) const { return std::fabs(n[0] * (x[0] - o[0]) + n[1] * (x[1] - o[1]) + n[2] * (x[2] - o[2])); }
+};
+}  // namespace
+
 void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts,
                           const std::unordered_map<TetId, int>& index, const std::vector<int>& piece_of,
                           double limit) {
@@ -201,18 +218,10 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
     facet_plane_.push_back(pl);
     piece_facet_[seed] = f;
     if (!(limit > 0)) continue;
-    // The seed's plane, as a unit normal through its first point (rounded: the
-    // tolerance is far above the error).
-    const double u[3] = {pl[1][0] - pl[0][0], pl[1][1] - pl[0][1], pl[1][2] - pl[0][2]};
-    const double w[3] = {pl[2][0] - pl[0][0], pl[2][1] - pl[0][1], pl[2][2] - pl[0][2]};
-    double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    for (double& c : n) c /= len;
+    const UnitPlane plane(pl);
     auto near_plane = [&](std::size_t q) {
-      for (VertexId v : corners[q]) {
-        const double* x = mesh.point(v);
-        if (std::fabs(n[0] * (x[0] - pl[0][0]) + n[1] * (x[1] - pl[0][1]) + n[2] * (x[2] - pl[0][2])) > limit) return false;
-      }
+      for (VertexId v : corners[q])
+        if (plane.distance(mesh.point(v)) > limit) return false;
       return true;
     };
     todo.assign(1, static_cast<int>(seed));
@@ -239,26 +248,11 @@ double Domain::bounding_diagonal(const core::Delaunay& mesh) {
   return lo[0] <= hi[0] ? std::sqrt(dist2(lo, hi)) : 0.0;
 }
 
-namespace {
-// Facet f's plane as a unit normal n and offset d (rounded; the tolerances using it are
-// far above the error).
-void unit_plane(const std::array<std::array<double, 3>, 3>& p, double n[3], double& d) {
-  const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-  const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-  n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
-  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  for (int k = 0; k < 3; ++k) n[k] /= len;
-  d = n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2];
-}
-}  // namespace
 
 void Domain::attach_near_vertices(const core::Delaunay& mesh, double limit) {
-  std::vector<std::array<double, 4>> planes(facet_plane_.size());
-  for (std::size_t f = 0; f < planes.size(); ++f) unit_plane(facet_plane_[f], planes[f].data(), planes[f][3]);
-  auto near_plane = [&](const double* x, int f) {
-    const auto& q = planes[static_cast<std::size_t>(f)];
-    return std::fabs(q[0] * x[0] + q[1] * x[1] + q[2] * x[2] - q[3]) <= limit;
-  };
+  std::vector<UnitPlane> planes;
+  for (const Plane& p : facet_plane_) planes.emplace_back(p);
+  auto near_plane = [&](const double* x, int f) { return planes[static_cast<std::size_t>(f)].distance(x) <= limit; };
   // A vertex within the tolerance of a facet is a Delaunay neighbour of a vertex on the
   // facet (nothing lies between it and the facet): the candidates are the facets of its
   // neighbours, in rounds until none is added (a point in the middle of a face's grid
@@ -318,9 +312,9 @@ void Domain::vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, 
     todo.pop_back();
     mesh.incident_vertices(u, nbrs);
     for (VertexId w : nbrs) {
-      if (w == core::kGhost || std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
+      // (On both facets first: that excludes nearly every neighbour, and keeps `seen` short.)
+      if (w == core::kGhost || !on_both(w) || std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
       seen.push_back(w);
-      if (!on_both(w)) continue;
       const double* x = mesh.point(w);
       const double r[3] = {x[0] - pa[0], x[1] - pa[1], x[2] - pa[2]};
       const double t = (r[0] * e[0] + r[1] * e[1] + r[2] * e[2]) / ee;
