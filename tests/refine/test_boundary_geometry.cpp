@@ -16,6 +16,7 @@
 #include <snowglobe/solver/number.hpp>
 
 #include "support/random.hpp"
+#include "support/rotated_inputs.hpp"
 
 namespace {
 
@@ -187,27 +188,13 @@ namespace {
 // three axes: the grid points meant for the faces and edges end up a rounding error
 // inside the hull or off its hull triangles' planes.
 // faces: per grid point, how many faces it was meant for (3 at corners, 2 on edges).
-// An n x n grid (n + 1 points a side), rotated by a, b, c.
+// An n x n grid (n + 1 points a side) and 200 random points, rotated by a, b, c.
 std::vector<double> rotated_face_grid(std::uint64_t seed, std::vector<int>& faces, int n = 4, double a = 0.7, double b = 0.4,
                                       double c = 0.2) {
-  std::vector<double> xyz;
-  faces.clear();
-  for (int i = 0; i <= n; ++i)
-    for (int j = 0; j <= n; ++j)
-      for (int k = 0; k <= n; ++k)
-        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == n) {
-          xyz.insert(xyz.end(), {static_cast<double>(i) / n, static_cast<double>(j) / n, static_cast<double>(k) / n});
-          faces.push_back((i % n == 0) + (j % n == 0) + (k % n == 0));
-        }
+  std::vector<double> xyz = snowglobe::testing::cube_face_grid(n, faces);
   snowglobe::testing::Rng rng(seed);
   for (int i = 0; i < 200; ++i) xyz.insert(xyz.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
-  for (std::size_t i = 0; i < xyz.size(); i += 3) {
-    double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2], t;
-    t = std::cos(a) * x - std::sin(a) * y, y = std::sin(a) * x + std::cos(a) * y, x = t;
-    t = std::cos(b) * y - std::sin(b) * z, z = std::sin(b) * y + std::cos(b) * z, y = t;
-    t = std::cos(c) * x - std::sin(c) * z, z = std::sin(c) * x + std::cos(c) * z, x = t;
-    xyz[i] = x, xyz[i + 1] = y, xyz[i + 2] = z;
-  }
+  snowglobe::testing::rotate(xyz, a, b, c);
   return xyz;
 }
 }  // namespace
@@ -292,13 +279,7 @@ TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
       for (double z : {0.0, 0.02}) xyz.insert(xyz.end(), {x, y, z});
   snowglobe::testing::Rng rng(snowglobe::testing::test_seed(33));
   for (int i = 0; i < 20; ++i) xyz.insert(xyz.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 0.02)});
-  const double a = 0.3, b = 0.5;
-  for (std::size_t i = 0; i < xyz.size(); i += 3) {
-    double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2];
-    const double x1 = std::cos(a) * x - std::sin(a) * y, y1 = std::sin(a) * x + std::cos(a) * y;
-    x = x1, y = y1;
-    xyz[i] = x, xyz[i + 1] = std::cos(b) * y - std::sin(b) * z, xyz[i + 2] = std::sin(b) * y + std::cos(b) * z;
-  }
+  snowglobe::testing::rotate(xyz, 0.3, 0.5);
   sc::Delaunay dt;
   dt.insert_range(xyz);
   snowglobe::refine::detail::Domain exact, merged;

@@ -17,6 +17,7 @@
 #include <snowglobe/solver/kkt_enumerator.hpp>
 
 #include "support/random.hpp"
+#include "support/rotated_inputs.hpp"
 
 namespace sc = snowglobe::core;
 namespace sr = snowglobe::refine;
@@ -40,6 +41,18 @@ std::vector<double> box_points(std::size_t n, std::uint64_t seed, double sx = 1,
     xyz.push_back(rng.uniform(0, sz));
   }
   return xyz;
+}
+
+// The flat boundary tets' share of the finite tets' volume.
+double flat_volume_share(const sc::Delaunay& dt, const sr::RefineResult& r) {
+  auto volume = [&](sc::TetId t) {
+    const sc::VertexId* v = dt.vertices(t);
+    return sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
+  };
+  double flat = 0, total = 0;
+  dt.for_each_finite_tet([&](sc::TetId t) { total += volume(t); });
+  for (sc::TetId t : r.flat_boundary_tets) flat += volume(t);
+  return flat / total;
 }
 
 bool is_picking_branch(sr::Branch b) {
@@ -316,16 +329,7 @@ TEST(Refiner, FacetsThatAreNotAxisParallel) {
       EXPECT_GT(r.stats.boundary_points_rounded, 0u);
       // Flat boundary tets: finite, four vertices on the boundary, next to nothing
       // but a negligible volume.
-      double flat_volume = 0, total = 0;
-      dt.for_each_finite_tet([&](sc::TetId t) {
-        const sc::VertexId* v = dt.vertices(t);
-        total += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
-      });
-      for (sc::TetId t : r.flat_boundary_tets) {
-        const sc::VertexId* v = dt.vertices(t);
-        flat_volume += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
-      }
-      EXPECT_LT(flat_volume, 1e-12 * total);
+      EXPECT_LT(flat_volume_share(dt, r), 1e-12);
       const double sites = r.stats.solves ? static_cast<double>(r.stats.solver_sites) / static_cast<double>(r.stats.solves) : 0.0;
       std::printf("%s, %s: %zu flat boundary tets left out, %llu boundary points rounded, %.1f sites per placement problem\n",
                   input == &box ? "rotated box" : "icosahedron", sr::strategy_name(kind), r.flat_boundary_tets.size(),
@@ -347,12 +351,7 @@ TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
   const std::uint64_t seed = st::test_seed(3);
   const std::vector<double> flat = box_points(100, seed, 1, 1, 0.02);
   std::vector<double> rotated = flat;
-  const double a = 0.3, b = 0.5;
-  for (std::size_t i = 0; i < rotated.size(); i += 3) {
-    const double x = rotated[i], y = rotated[i + 1], z = rotated[i + 2];
-    const double x1 = std::cos(a) * x - std::sin(a) * y, y1 = std::sin(a) * x + std::cos(a) * y;
-    rotated[i] = x1, rotated[i + 1] = std::cos(b) * y1 - std::sin(b) * z, rotated[i + 2] = std::sin(b) * y1 + std::cos(b) * z;
-  }
+  st::rotate(rotated, 0.3, 0.5);
   std::size_t vertices[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     sc::Delaunay dt;
@@ -370,16 +369,7 @@ TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
     EXPECT_EQ(r.quality.slivers, 0u);
     EXPECT_EQ(r.stats.unfixable, 0u);
     EXPECT_TRUE(sc::check_validity(dt).valid());
-    double flat_volume = 0, total = 0;
-    dt.for_each_finite_tet([&](sc::TetId t) {
-      const sc::VertexId* v = dt.vertices(t);
-      total += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
-    });
-    for (sc::TetId t : r.flat_boundary_tets) {
-      const sc::VertexId* v = dt.vertices(t);
-      flat_volume += sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).volume;
-    }
-    EXPECT_LT(flat_volume, 1e-12 * total);
+    EXPECT_LT(flat_volume_share(dt, r), 1e-12);
     vertices[k] = dt.num_vertices();
   }
   EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
@@ -391,22 +381,12 @@ TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
 // refinement ran into the budget; on the boundary, the mesh is about the unrotated one.
 TEST(Refiner, FaceGridRotatedAboutThreeAxes) {
   const std::uint64_t seed = st::test_seed(35);
-  std::vector<double> plain;
-  for (int i = 0; i <= 4; ++i)
-    for (int j = 0; j <= 4; ++j)
-      for (int k = 0; k <= 4; ++k)
-        if (std::min({i, j, k}) == 0 || std::max({i, j, k}) == 4) plain.insert(plain.end(), {i / 4.0, j / 4.0, k / 4.0});
+  std::vector<int> faces;
+  std::vector<double> plain = st::cube_face_grid(4, faces);
   st::Rng rng(seed);
   for (int i = 0; i < 200; ++i) plain.insert(plain.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
   std::vector<double> rotated = plain;
-  const double a = 0.7, b = 0.4, c = 0.2;
-  for (std::size_t i = 0; i < rotated.size(); i += 3) {
-    double x = rotated[i], y = rotated[i + 1], z = rotated[i + 2], t;
-    t = std::cos(a) * x - std::sin(a) * y, y = std::sin(a) * x + std::cos(a) * y, x = t;
-    t = std::cos(b) * y - std::sin(b) * z, z = std::sin(b) * y + std::cos(b) * z, y = t;
-    t = std::cos(c) * x - std::sin(c) * z, z = std::sin(c) * x + std::cos(c) * z, x = t;
-    rotated[i] = x, rotated[i + 1] = y, rotated[i + 2] = z;
-  }
+  st::rotate(rotated, 0.7, 0.4, 0.2);
   std::size_t vertices[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     sc::Delaunay dt;
