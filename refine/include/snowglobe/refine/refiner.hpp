@@ -84,8 +84,10 @@ struct RefineParams {
   // diagonal. 0: exactly coplanar triangles only. Rounded input (a box rotated about two
   // axes) otherwise has facets folded by 1e-16 along their diagonals, and those folds
   // become segments meeting the edges at small angles (refinement then never ends on a
-  // thin box). Tets thinner than this between the facet and the true hull are left out
-  // as flat boundary tets.
+  // thin box). Input points this close to a facet (or a segment) are put on it: rounding
+  // leaves grid points meant for a rotated box's faces a hair inside the hull. Tets
+  // thinner than this between the facet and the true hull are left out as flat boundary
+  // tets.
   double coplanar_tolerance = 1e-8;
   std::size_t max_steiner = 5'000'000;  // insertion budget
   std::uint64_t seed = 1;               // Li–Teng's random points
