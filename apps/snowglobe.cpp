@@ -264,6 +264,14 @@ int run_mesh(const std::vector<std::string>& args) {
     std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g)",
                 static_cast<unsigned long long>(st.facet_pieces), params.coplanar_tolerance);
   std::printf("\n");
+  if (st.fold_sine < 1e-4) {
+    // Facets this close to coplanar are rounded input more often than geometry, and their
+    // fold is a segment that small angles and flat tets gather at: say what merges them.
+    const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
+    std::printf("note        two facets meet at %.2g degrees from flat; if that is rounding, --coplanar-tolerance %g "
+                "should merge them\n",
+                std::asin(std::min(1.0, st.fold_sine)) * 180 / 3.14159265358979323846, suggest);
+  }
   if (st.points_put_on_facets)
     std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",
                 static_cast<unsigned long long>(st.points_put_on_facets));

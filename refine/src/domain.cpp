@@ -86,6 +86,8 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
     }
   }
   if (limit > 0) attach_near_vertices(mesh, limit);
+  fold_sine_ = INFINITY, fold_distance_ = 0;
+  diagonal_ = limit > 0 ? limit / coplanar_tolerance : bounding_diagonal(mesh);
   // Hull edges between two facets are the input segments (with the vertices that
   // attach_near_vertices put on them).
   std::vector<VertexId> on_edge;
@@ -98,6 +100,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       const auto j = static_cast<std::size_t>(index[h]);
       if (facet_of[j] == facet_of[i] || h < g) continue;
       const VertexId a = v[(k + 1) % 3], b = v[(k + 2) % 3];
+      note_fold(mesh, v, d, a, b);
       const auto seg = static_cast<std::uint32_t>(segment_facets_.size());
       segment_facets_.push_back({facet_of[i], facet_of[j]});
       if (limit > 0) vertices_along(mesh, a, b, facet_of[i], facet_of[j], limit, on_edge);
@@ -327,6 +330,22 @@ void Domain::vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, 
   }
   std::sort(found.begin(), found.end());
   for (const auto& [t, w] : found) out.push_back(w);
+}
+
+void Domain::note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b) {
+  // The sine of the angle between the two triangles' planes at ab: d's distance from the
+  // plane of tri over its distance from the line ab.
+  Plane pl;
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t k = 0; k < 3; ++k) pl[i][k] = mesh.point(tri[i])[k];
+  const double off = UnitPlane(pl).distance(mesh.point(d));
+  const double *pa = mesh.point(a), *pb = mesh.point(b), *pd = mesh.point(d);
+  const double e[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]}, r[3] = {pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]};
+  const double c[3] = {e[1] * r[2] - e[2] * r[1], e[2] * r[0] - e[0] * r[2], e[0] * r[1] - e[1] * r[0]};
+  const double line = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+  if (!(line > 0)) return;
+  const double sine = off / line;
+  if (sine < fold_sine_) fold_sine_ = sine, fold_distance_ = off;
 }
 
 void Domain::protect_acute_vertices(const core::Delaunay& mesh) {

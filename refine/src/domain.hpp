@@ -29,6 +29,7 @@
 // segment there.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <unordered_map>
 #include <utility>
@@ -210,6 +211,13 @@ class Domain {
   // Input vertices that attach_near_vertices put on a further facet (interior ones onto
   // the boundary).
   std::size_t num_near_vertices() const { return near_vertices_; }
+  // The hull edge between two facets where they come closest to coplanar: the sine of
+  // the angle between its two hull triangles (infinity without such an edge), and the
+  // distance of one triangle's apex from the other's plane relative to the bounding-box
+  // diagonal (what a coplanarity tolerance must exceed to merge them). A diagnostic:
+  // rounded input shows as a tiny angle.
+  double fold_sine() const { return fold_sine_; }
+  double fold_distance() const { return diagonal_ > 0 ? fold_distance_ / diagonal_ : 0.0; }
 
  private:
   using Plane = std::array<std::array<double, 3>, 3>;
@@ -222,6 +230,7 @@ class Domain {
   std::vector<int> piece_facet_;
   PairTable subsegments_;
   std::size_t near_vertices_ = 0;
+  double fold_sine_ = INFINITY, fold_distance_ = 0, diagonal_ = 0;
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do
   // to the mesh's own hull. (Counted in pieces, the planes the plain test runs over.)
@@ -245,6 +254,9 @@ class Domain {
   // meant for a face or an edge (a grid on a rotated box's faces) a hair inside the
   // hull or off its hull triangles' planes.
   void attach_near_vertices(const core::Delaunay& mesh, double limit);
+  // Hull triangle tri and the apex d of its neighbour across hull edge ab (between two
+  // facets): keeps the smallest fold (fold_sine).
+  void note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b);
   // The vertices on facets f and g within limit of the line of hull edge ab and strictly
   // between a and b, in order from a: the subsegments of ab run through them.
   void vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,

@@ -168,6 +168,8 @@ class Engine {
     stats_.facet_pieces = domain_.num_pieces();
     stats_.segments = domain_.num_segments();
     stats_.points_put_on_facets = domain_.num_near_vertices();
+    stats_.fold_sine = domain_.fold_sine();
+    stats_.fold_distance = domain_.fold_distance();
     gen_.assign(m_.tet_capacity(), 0);
     balls_.assign(m_.tet_capacity(), kNotCached);
     flat_.assign(m_.tet_capacity(), 0);

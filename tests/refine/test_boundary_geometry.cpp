@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "boundary_geometry.hpp"
 #include "domain.hpp"
@@ -303,6 +305,29 @@ TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
   }
   // The hull tests are still the exact hull's: every input point is inside or on it.
   for (std::size_t i = 0; i < xyz.size(); i += 3) EXPECT_TRUE(merged.inside_or_on(&xyz[i])) << "point " << i / 3;
+  // The folds left: the exact facets meet at a rounding error from flat; the merged ones
+  // at right angles.
+  EXPECT_LT(exact.fold_sine(), 1e-12);
+  EXPECT_GT(merged.fold_sine(), 0.999);
+  // Rounded to 6 digits, as many input files are, the faces are 1e-7 from planar: the
+  // default tolerance keeps the folds, and the fold diagnostic names a tolerance that
+  // merges them.
+  std::vector<double> coarse = xyz;
+  for (double& c : coarse) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", c);
+    c = std::strtod(text, nullptr);
+  }
+  sc::Delaunay dc;
+  dc.insert_range(coarse);
+  snowglobe::refine::detail::Domain kept;
+  kept.init(dc, 1e-8);
+  std::printf("6 digits: %zu facets, fold sine %.2g, distance %.2g\n", kept.num_facets(), kept.fold_sine(), kept.fold_distance());
+  ASSERT_GT(kept.num_facets(), 6u);
+  EXPECT_LT(kept.fold_sine(), 1e-4);
+  snowglobe::refine::detail::Domain suggested;
+  suggested.init(dc, 10 * kept.fold_distance());
+  EXPECT_EQ(suggested.num_facets(), 6u);
 }
 
 namespace {

@@ -145,6 +145,12 @@ struct RefineStats {
   // Input points within the coplanarity tolerance of a facet they were not a vertex of
   // (interior points a rounding error inside the hull among them), put on it.
   std::uint64_t points_put_on_facets = 0;
+  // Where two facets left apart come closest to coplanar: the sine of the angle between
+  // the hull triangles at that hull edge (infinity without one), and one's apex distance
+  // from the other's plane relative to the bounding-box diagonal. A tiny angle says the
+  // input was rounded coarsely (6 digits leave a rotated box's faces 1e-6 from planar),
+  // and a tolerance above that distance merges them.
+  double fold_sine = 0, fold_distance = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
