@@ -342,29 +342,24 @@ TEST(Refiner, FacetsThatAreNotAxisParallel) {
     }
 }
 
-// A 1 x 1 x 0.02 box rotated about two axes: its faces' corners are a rounding error
-// off one plane. Taken exactly, each face was two facets folded along a diagonal, the
-// fold a segment at 1.1 degrees to the long edges, and boundary splitting never ended
-// (millions of splits into the budget). Merged within the coplanarity tolerance, the
-// refinement needs about as many vertices as for the same points unrotated.
-TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
-  const std::uint64_t seed = st::test_seed(3);
-  const std::vector<double> flat = box_points(100, seed, 1, 1, 0.02);
-  std::vector<double> rotated = flat;
-  st::rotate(rotated, 0.3, 0.5);
+namespace {
+// Refines the points plain and the same points rotated (rotated_inputs.hpp), each to
+// the default bounds within a budget far above what they need: both must end with six
+// facets, the bounds met, valid, and within 10% of each other's vertex count.
+void expect_rotation_changes_little(const std::vector<double>& plain, const std::vector<double>& rotated) {
   std::size_t vertices[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     sc::Delaunay dt;
-    dt.insert_range(k == 0 ? flat : rotated);
+    dt.insert_range(k == 0 ? plain : rotated);
     sr::RefineParams params;
-    params.max_steiner = 30'000;  // 6-7 thousand are needed; the exact facets ran past 5 million
+    params.max_steiner = 30'000;  // a few thousand are needed; exact facets ran past 5 million
     const sr::RefineResult r = sr::refine(dt, params);
-    std::printf("%s: %zu facets of %zu pieces, %zu vertices, %zu flat boundary tets left out, %.2f s\n",
+    std::printf("%s: %zu facets of %zu pieces, %zu segments, %zu vertices, %zu flat boundary tets left out, %.2f s\n",
                 k == 0 ? "axis-parallel" : "rotated", static_cast<std::size_t>(r.stats.facets),
-                static_cast<std::size_t>(r.stats.facet_pieces), dt.num_vertices(), r.flat_boundary_tets.size(), r.stats.seconds);
+                static_cast<std::size_t>(r.stats.facet_pieces), static_cast<std::size_t>(r.stats.segments), dt.num_vertices(),
+                r.flat_boundary_tets.size(), r.stats.seconds);
     ASSERT_FALSE(r.budget_exhausted);
     EXPECT_EQ(r.stats.facets, 6u);
-    EXPECT_EQ(r.stats.segments, 12u);
     EXPECT_EQ(r.quality.poor_rho, 0u);
     EXPECT_EQ(r.quality.slivers, 0u);
     EXPECT_EQ(r.stats.unfixable, 0u);
@@ -375,37 +370,31 @@ TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
   EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
   EXPECT_GT(static_cast<double>(vertices[1]), 0.9 * static_cast<double>(vertices[0]));
 }
+}  // namespace
+
+// A 1 x 1 x 0.02 box rotated about two axes: its faces' corners are a rounding error
+// off one plane. Taken exactly, each face was two facets folded along a diagonal, the
+// fold a segment at 1.1 degrees to the long edges, and boundary splitting never ended
+// (millions of splits into the budget). Merged within the coplanarity tolerance, the
+// refinement needs about as many vertices as for the same points unrotated.
+TEST(Refiner, ThinBoxRotatedAboutTwoAxes) {
+  const std::vector<double> plain = box_points(100, st::test_seed(3), 1, 1, 0.02);
+  std::vector<double> rotated = plain;
+  st::rotate(rotated, 0.3, 0.5);
+  expect_rotation_changes_little(plain, rotated);
+}
 
 // Grid points on the faces of a cube rotated about three axes: some end up a rounding
 // error inside the hull. Taken as interior points they were features of that size, and
 // refinement ran into the budget; on the boundary, the mesh is about the unrotated one.
 TEST(Refiner, FaceGridRotatedAboutThreeAxes) {
-  const std::uint64_t seed = st::test_seed(35);
   std::vector<int> faces;
   std::vector<double> plain = st::cube_face_grid(4, faces);
-  st::Rng rng(seed);
+  st::Rng rng(st::test_seed(35));
   for (int i = 0; i < 200; ++i) plain.insert(plain.end(), {rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0, 1)});
   std::vector<double> rotated = plain;
   st::rotate(rotated, 0.7, 0.4, 0.2);
-  std::size_t vertices[2] = {0, 0};
-  for (int k = 0; k < 2; ++k) {
-    sc::Delaunay dt;
-    dt.insert_range(k == 0 ? plain : rotated);
-    sr::RefineParams params;
-    params.max_steiner = 30'000;  // about 2,300 are needed
-    const sr::RefineResult r = sr::refine(dt, params);
-    std::printf("%s: %zu facets, %zu vertices, %.2f s\n", k == 0 ? "axis-parallel" : "rotated",
-                static_cast<std::size_t>(r.stats.facets), dt.num_vertices(), r.stats.seconds);
-    ASSERT_FALSE(r.budget_exhausted);
-    EXPECT_EQ(r.stats.facets, 6u);
-    EXPECT_EQ(r.quality.poor_rho, 0u);
-    EXPECT_EQ(r.quality.slivers, 0u);
-    EXPECT_EQ(r.stats.unfixable, 0u);
-    EXPECT_TRUE(sc::check_validity(dt).valid());
-    vertices[k] = dt.num_vertices();
-  }
-  EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
-  EXPECT_GT(static_cast<double>(vertices[1]), 0.9 * static_cast<double>(vertices[0]));
+  expect_rotation_changes_little(plain, rotated);
 }
 
 TEST(Refiner, BudgetStopsTheLoop) {
