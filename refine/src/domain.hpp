@@ -19,14 +19,14 @@
 // boundary refinement resolves only by splitting without end. So, as TetGen does (its
 // -T), hull triangles within a coplanarity tolerance of each other form one facet:
 // exactly coplanar groups ("pieces") are grown, across hull edges, into the facet of
-// the first piece while every vertex of the next piece is within tolerance * the
-// input's bounding-box diagonal of that piece's plane. The pieces' planes still define
-// the domain exactly (the hull tests below); a facet's plane, for points placed on it,
-// is its first piece's, and the tets between rounded facet points and the true hull
-// are flat as above, of a thickness at most the tolerance. Likewise input points within
-// the tolerance of a facet (grid points meant for a rotated box's faces, which rounding
-// leaves a hair inside the hull) are on it, and those within it of a segment split the
-// segment there.
+// the largest piece not yet taken while every vertex of the next piece is within
+// tolerance * the input's bounding-box diagonal of that piece's plane. The pieces'
+// planes still define the domain exactly (the hull tests below); a facet's plane, for
+// points placed on it, is its seed piece's, and the tets between rounded facet points
+// and the true hull are flat as above, of a thickness at most the tolerance. Likewise
+// input points within the tolerance of a facet (grid points meant for a rotated box's
+// faces, which rounding leaves a hair inside the hull) are on it, and those within it
+// of a segment split the segment there.
 
 #include <array>
 #include <cmath>
@@ -120,7 +120,8 @@ class Domain {
  public:
   // Reads facets and segments from the hull of mesh (dimension 3). coplanar_tolerance
   // (>= 0; 0: exactly coplanar only): relative to the bounding-box diagonal, how far off
-  // a facet's plane its hull triangles may be. O(n) (O(n log n) with merges).
+  // a facet's plane its hull triangles may be. O(n log n) for n input vertices (with a
+  // tolerance, a few more rounds over their neighbours).
   void init(const core::Delaunay& mesh, double coplanar_tolerance = 0);
 
   // near: a vertex next to v (where its insertion was hinted), whose whereabouts in the
