@@ -24,7 +24,9 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   segment_facets_.clear();
   subsegments_ = PairTable{};
   near_vertices_ = 0;
-  const double limit = coplanar_tolerance * bounding_diagonal(mesh);
+  fold_sine_ = INFINITY, fold_distance_ = 0;
+  diagonal_ = bounding_diagonal(mesh);
+  const double limit = coplanar_tolerance * diagonal_;
   std::vector<TetId> ghosts;
   std::unordered_map<TetId, int> index;
   for (TetId t = 0; t < mesh.tet_capacity(); ++t)
@@ -86,8 +88,6 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
     }
   }
   if (limit > 0) attach_near_vertices(mesh, limit);
-  fold_sine_ = INFINITY, fold_distance_ = 0;
-  diagonal_ = limit > 0 ? limit / coplanar_tolerance : bounding_diagonal(mesh);
   // Hull edges between two facets are the input segments (with the vertices that
   // attach_near_vertices put on them).
   std::vector<VertexId> on_edge;
