@@ -1,8 +1,8 @@
 // Refinement benchmark (issue 5): every strategy on the same inputs, with TetGen's -q at
 // the same radius-edge bound on the identical points in the same run, and one table.
 //
-//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only NAME] [--no-tetgen] [--repeat N]
-//   bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D]
+//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only NAME] [--input TEXT] [--no-tetgen] [--repeat N]
+//   bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]
 //
 // The second form is the vertex-count target of issue 5 (snow globe with distance
 // maximisation at most 0.85x the vertices of circumcentre insertion at the same rho_bar)
@@ -239,7 +239,8 @@ double interior_spacing(const sr::EventLog& log) {
 }
 
 // The --vertex-ratio table; the number of rows that miss a bound (or exhaust the budget).
-int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, double delta, bool smoke) {
+int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, double delta, bool smoke,
+                 const std::string& input_filter) {
   std::printf("Vertex counts, snow globe (distance) against circumcentre insertion; target: ratio <= 0.85\n");
   std::printf("floor: the input and the boundary splits its own vertices force, the same for every strategy;\n"
               "above floor: (snowglobe - floor) / (circumcenter - floor), and what the target asks of it;\n"
@@ -249,6 +250,7 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
+    if (in.name.find(input_filter) == std::string::npos) continue;
     const double floor = static_cast<double>(vertex_floor(in));
     for (double rho : rhos) {
       sr::RefineResult r[2];
@@ -286,7 +288,7 @@ int main(int argc, char** argv) {
   const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
   const sr::RefineParams defaults;
   double rho = 1.4, sigma = 0.02, angle = 10, gamma = defaults.gamma, delta = defaults.delta;
-  std::string only;
+  std::string only, input_filter;  // --input: the inputs whose name contains it
   bool tetgen = true;
   int repeat = smoke ? 1 : 3;
   std::vector<double> ratio_rhos;
@@ -296,6 +298,7 @@ int main(int argc, char** argv) {
     else if (a == "--sigma" && i + 1 < argc) sigma = std::atof(argv[++i]);
     else if (a == "--min-dihedral" && i + 1 < argc) angle = std::atof(argv[++i]);
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
+    else if (a == "--input" && i + 1 < argc) input_filter = argv[++i];
     else if (a == "--gamma" && i + 1 < argc) gamma = std::atof(argv[++i]);
     else if (a == "--delta" && i + 1 < argc) delta = std::atof(argv[++i]);
     else if (a == "--no-tetgen") tetgen = false;
@@ -306,8 +309,8 @@ int main(int argc, char** argv) {
     }
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
-      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--no-tetgen] [--repeat N]\n"
-                           "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D]\n");
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--input TEXT] [--no-tetgen] [--repeat N]\n"
+                           "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]\n");
       return 2;
     }
   }
@@ -320,7 +323,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_refine: --repeat: need at least 1 run, got %d\n", repeat);
     return 2;
   }
-  if (!ratio_rhos.empty()) return vertex_ratio(ratio_rhos, sigma, gamma, delta, smoke) ? 1 : 0;
+  if (!ratio_rhos.empty()) return vertex_ratio(ratio_rhos, sigma, gamma, delta, smoke, input_filter) ? 1 : 0;
   std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows), picking region min(R - %g l, %g R)%s; "
               "times: median of %d run%s\n\n",
               rho, sigma, angle, gamma, delta, smoke ? " (smoke inputs)" : "", repeat, repeat > 1 ? "s" : "");
@@ -339,6 +342,7 @@ int main(int argc, char** argv) {
       variants.push_back({k, angle});
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
+    if (in.name.find(input_filter) == std::string::npos) continue;
     for (const Variant& v : variants) {
       if (!only.empty() && only != sr::strategy_name(v.kind)) continue;
       // Every run is deterministic: the same mesh each time, only the clock differs.
