@@ -35,3 +35,11 @@ add_test(NAME bench_refine.smoke COMMAND bench_refine)
 set_tests_properties(bench_refine.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
 add_test(NAME bench_refine.vertex_ratio.smoke COMMAND bench_refine --vertex-ratio 1.4,2)
 set_tests_properties(bench_refine.vertex_ratio.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
+# Filters that match nothing are refused (exit 2, a message) rather than printing an empty table.
+add_test(NAME bench_refine.bad_input COMMAND bench_refine --input no-such-input)
+set_tests_properties(bench_refine.bad_input PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "--input: no input.s name contains" ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
+add_test(NAME bench_refine.bad_strategy COMMAND bench_refine --only no-such-strategy)
+set_tests_properties(bench_refine.bad_strategy PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "--only: unknown strategy" ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
+add_test(NAME bench_refine.one_input.smoke COMMAND bench_refine --only snowglobe-distance --input box --no-tetgen)
+set_tests_properties(bench_refine.one_input.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1
+  PASS_REGULAR_EXPRESSION "box, volume bound \\| snowglobe \\|" FAIL_REGULAR_EXPRESSION "cube|graded|sphere|circumcenter|NOT met")

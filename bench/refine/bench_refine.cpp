@@ -32,6 +32,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -323,6 +324,28 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_refine: --repeat: need at least 1 run, got %d\n", repeat);
     return 2;
   }
+  std::optional<sr::StrategyKind> only_kind;
+  if (!only.empty()) {
+    try {
+      only_kind = sr::parse_strategy(only);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_refine: --only: %s\n", e.what());
+      return 2;
+    }
+  }
+  {
+    // A filter that matches nothing would print an empty table and pass.
+    bool any = false;
+    std::string names;
+    for (const Input& in : inputs(smoke)) {
+      any = any || in.name.find(input_filter) != std::string::npos;
+      names += (names.empty() ? "'" : ", '") + in.name + "'";
+    }
+    if (!any) {
+      std::fprintf(stderr, "bench_refine: --input: no input's name contains '%s' (inputs: %s)\n", input_filter.c_str(), names.c_str());
+      return 2;
+    }
+  }
   if (!ratio_rhos.empty()) return vertex_ratio(ratio_rhos, sigma, gamma, delta, smoke, input_filter) ? 1 : 0;
   std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows), picking region min(R - %g l, %g R)%s; "
               "times: median of %d run%s\n\n",
@@ -344,7 +367,7 @@ int main(int argc, char** argv) {
   for (const Input& in : inputs(smoke)) {
     if (in.name.find(input_filter) == std::string::npos) continue;
     for (const Variant& v : variants) {
-      if (!only.empty() && only != sr::strategy_name(v.kind)) continue;
+      if (only_kind && v.kind != *only_kind) continue;
       // Every run is deterministic: the same mesh each time, only the clock differs.
       sr::RefineResult r;
       std::vector<double> wall, rates;
