@@ -158,23 +158,6 @@ void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int
 }
 }  // namespace
 
-namespace {
-// The distance of x from the plane through p[0..2], rounded (relative to p[0], so that
-// far from the origin the error stays that of the differences; the tolerances using it
-// are far above it).
-struct UnitPlane {
-  double n[3], o[3];
-  explicit UnitPlane(const std::array<std::array<double, 3>, 3>& p) {
-    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    for (int k = 0; k < 3; ++k) n[k] /= len, o[k] = p[0][static_cast<std::size_t>(k)];
-  }
-  double distance(const double* x) const { return std::fabs(n[0] * (x[0] - o[0]) + n[1] * (x[1] - o[1]) + n[2] * (x[2] - o[2])); }
-};
-}  // namespace
-
 void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts,
                           const std::unordered_map<TetId, int>& index, const std::vector<int>& piece_of,
                           double limit) {

@@ -42,6 +42,23 @@ namespace snowglobe::refine::detail {
 using core::TetId;
 using core::VertexId;
 
+// The unit normal n of the plane through p[0..2] (the direction of (p1 - p0) x (p2 - p0):
+// outwards for a facet_plane), and the distance of x from the plane, rounded (relative
+// to o = p[0], so that far from the origin the error stays that of the differences;
+// the tolerances using it are far above it).
+struct UnitPlane {
+  double n[3], o[3];
+  explicit UnitPlane(const std::array<std::array<double, 3>, 3>& p) {
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int k = 0; k < 3; ++k) n[k] /= len, o[k] = p[0][static_cast<std::size_t>(k)];
+  }
+  double offset() const { return n[0] * o[0] + n[1] * o[1] + n[2] * o[2]; }  // n.x = offset on the plane
+  double distance(const double* x) const { return std::fabs(n[0] * (x[0] - o[0]) + n[1] * (x[1] - o[1]) + n[2] * (x[2] - o[2])); }
+};
+
 struct Feature {
   enum Kind : std::uint8_t { Interior, Input, Segment, Facet };
   Kind kind = Interior;

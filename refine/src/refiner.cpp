@@ -136,15 +136,11 @@ class DomainView final : public BoundaryView {
   bool on_boundary(VertexId v) const override { return d_.on_boundary(v); }
   int facet_of(const VertexId* v) const override { return d_.common_facet(v, 3); }
   void facet_plane(int f, std::array<double, 3>& n, double& d) const override {
-    const auto& p = d_.facet_plane(f);
-    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    n = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     // orient3d(a, b, c, x) has the sign of ((b - a) x (c - a)).(x - a), and the domain
-    // is negative: n points outwards.
-    for (double& c : n) c /= len;
-    d = n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2];
+    // is negative: UnitPlane's n points outwards.
+    const detail::UnitPlane u(d_.facet_plane(f));
+    n = {u.n[0], u.n[1], u.n[2]};
+    d = u.offset();
   }
 
  private:

@@ -29,6 +29,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -150,7 +151,7 @@ struct RefineStats {
   // from the other's plane relative to the bounding-box diagonal. A tiny angle says the
   // input was rounded coarsely (6 digits leave a rotated box's faces 1e-6 from planar),
   // and a tolerance above that distance merges them.
-  double fold_sine = 0, fold_distance = 0;
+  double fold_sine = std::numeric_limits<double>::infinity(), fold_distance = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
