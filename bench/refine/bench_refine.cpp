@@ -11,7 +11,8 @@
 // strategy starts from (vertex_floor) and the interior points' spacing (interior_spacing).
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
-// volume bound; a box with a dense cluster (graded); 400 points on a sphere, whose hull
+// volume bound (TetGen's -a), and again to a circumradius bound (CGAL's cell size; TetGen
+// has no such bound and sits that input out); a box with a dense cluster (graded); 400 points on a sphere, whose hull
 // has small angles at nearly every vertex (its rows report the poor tets left there).
 // SNOWGLOBE_BENCH_SMOKE=1 shrinks them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
 // Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
@@ -54,6 +55,7 @@ struct Input {
   // Small input angles (refiner.hpp): tets at the acute vertices' protecting balls are
   // left as they are, so missed bounds there are expected, not failures.
   bool small_angles = false;
+  double max_radius = 0;  // > 0: a constant size field (RefineParams::size_field), the largest circumradius
 };
 
 std::vector<double> cube_corners(double s = 1) {
@@ -71,6 +73,11 @@ std::vector<Input> inputs(bool smoke) {
   out.push_back(cube);
   Input box{"box, volume bound", cube_corners(), smoke ? 2e-3 : 2e-4};
   out.push_back(box);
+  // The "box refined to a size bound" read as CGAL reads a size: the volume
+  // bound above is TetGen's. About as many vertices as the volume bound gives.
+  Input box_radius{"box, circumradius bound", cube_corners()};
+  box_radius.max_radius = smoke ? 0.2 : 0.08;
+  out.push_back(box_radius);
   Input graded{smoke ? "graded cluster (50)" : "graded cluster (800)", cube_corners()};
   for (int i = 0; i < (smoke ? 20 : 200); ++i) graded.xyz.insert(graded.xyz.end(), {u(rng), u(rng), u(rng)});
   std::normal_distribution<double> g(0, 0.03);
@@ -196,6 +203,7 @@ sr::RefineParams row_params(const Input& in, sr::StrategyKind kind, double rho, 
   p.sigma_bar = sigma;
   p.min_dihedral_deg = min_dihedral;
   p.max_volume = in.max_volume;
+  if (in.max_radius > 0) p.size_field = [h = in.max_radius](const double*) { return h; };
   p.gamma = gamma;
   p.delta = delta;
   return p;
@@ -403,7 +411,9 @@ int main(int argc, char** argv) {
       if (missed || r.budget_exhausted) ++failures;
       print(row);
     }
-    if (tetgen) {
+    if (tetgen && in.max_radius > 0) {
+      std::printf("| %s | tetgen | not run: no circumradius bound (-a bounds volume) | | | | | | | |\n", in.name.c_str());
+    } else if (tetgen) {
       for (double a : {0.0, angle}) {
         if (a == 0 && angle == 0) continue;
         for (bool optimise : {true, false}) {
