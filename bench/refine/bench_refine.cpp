@@ -12,8 +12,9 @@
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound (TetGen's -a), and again to a circumradius bound (CGAL's cell size; TetGen
-// has no such bound and sits that input out); a box with a dense cluster (graded); 400 points on a sphere, whose hull
-// has small angles at nearly every vertex (its rows report the poor tets left there).
+// has no such bound and sits that input out); a box with a dense cluster (graded); 400
+// points on a sphere, whose hull has small angles at nearly every vertex (its rows report
+// the poor tets left there).
 // SNOWGLOBE_BENCH_SMOKE=1 shrinks them (CI). TetGen (the Debian package, bench-only) runs as a separate process: its
 // Delaunay tetrahedralisation of the points (tetgen -Q), then refinement of that mesh
 // (tetgen -rq<R>), timed together from the outside, once with its default mesh
