@@ -281,10 +281,16 @@ int run_mesh(const std::vector<std::string>& args) {
               params.delta);
   std::printf("steiner     %llu in %.3f s (%.0f vertices/s)\n", static_cast<unsigned long long>(st.steiner), st.seconds,
               st.seconds > 0 ? static_cast<double>(st.steiner) / st.seconds : 0.0);
-  std::printf("branches   ");
-  for (int b = 0; b < rf::kBranchCount; ++b)
-    if (st.by_branch[b]) std::printf(" %s %llu", rf::branch_name(static_cast<rf::Branch>(b)), static_cast<unsigned long long>(st.by_branch[b]));
-  std::printf("\n");
+  // A count per branch, the branches with none left out.
+  auto by_branch = [](const char* label, const std::uint64_t (&count)[rf::kBranchCount]) {
+    std::printf("%s", label);
+    for (int b = 0; b < rf::kBranchCount; ++b)
+      if (count[b]) std::printf(" %s %llu", rf::branch_name(static_cast<rf::Branch>(b)), static_cast<unsigned long long>(count[b]));
+    std::printf("\n");
+  };
+  by_branch("branches   ", st.by_branch);
+  // (Which branch proposed the points the engine rejected.)
+  if (st.rejected_outside + st.rejected_encroaching) by_branch("rejected   ", st.rejected_by_branch);
   std::printf("engine      %llu tets processed, %llu stale, rejected %llu outside / %llu encroaching, "
               "%llu boundary splits refused, %llu boundary points off their facet, %llu tets given up\n",
               static_cast<unsigned long long>(st.tets_processed), static_cast<unsigned long long>(st.stale_entries),

@@ -281,6 +281,7 @@ class Engine {
     if (!domain_.strictly_inside(x, v[0])) {
       // Outside (or on) the domain's boundary: split the subfacet it lies beyond.
       ++stats_.rejected_outside;
+      ++stats_.rejected_by_branch[static_cast<int>(pl.branch)];
       const Key3 k = nearest_subfacet(x, v[0]);
       if (k[0] == kNone || refused_.count(k)) {
         ++stats_.unfixable;
@@ -305,6 +306,7 @@ class Engine {
     encroached(x, v[0], segs, tris);
     if (!segs.empty() || !tris.empty()) {
       ++stats_.rejected_encroaching;
+      ++stats_.rejected_by_branch[static_cast<int>(pl.branch)];
       // One element is split, the one x lies deepest inside (a subsegment before any
       // subfacet, as Ruppert), and the tet is tried again: that split often removes the
       // tet or the other encroachments. Splitting all of them at once made 2-4% more

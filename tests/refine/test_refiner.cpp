@@ -130,6 +130,9 @@ TEST_P(EveryStrategy, MeetsTheBoundsAndStaysDelaunay) {
   EXPECT_EQ(r.stats.boundary_splits_refused, 0u);
   EXPECT_EQ(r.stats.unfixable, 0u);
   EXPECT_EQ(log.size(), r.stats.steiner);
+  std::uint64_t rejected = 0;
+  for (std::uint64_t n : r.stats.rejected_by_branch) rejected += n;
+  EXPECT_EQ(rejected, r.stats.rejected_outside + r.stats.rejected_encroaching) << "every rejection has its branch";
   const sc::ValidityReport report = sc::check_validity(dt);
   ASSERT_TRUE(report.valid()) << report.summary();
   check_inside_box(dt, 1, 1, 1);
@@ -637,6 +640,10 @@ TEST(Refiner, SnowGlobePlacementAvoidsTheBoundary) {
   // without a picking region.
   EXPECT_LE(r.stats.rejected_encroaching + r.stats.rejected_outside, r.stats.optimizer_failed + r.stats.picking_empty);
   EXPECT_GT(r.stats.optimizer_failed, 0u);
+  EXPECT_EQ(r.stats.rejected_by_branch[static_cast<int>(sr::Branch::Circumcenter)],
+            r.stats.rejected_encroaching + r.stats.rejected_outside)
+      << "a rejected point that is not a circumcentre came from the optimizer";
+  EXPECT_GT(r.stats.rejected_encroaching, 0u);
 }
 
 namespace {

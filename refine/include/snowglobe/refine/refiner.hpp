@@ -154,6 +154,9 @@ struct RefineStats {
   double fold_sine = std::numeric_limits<double>::infinity(), fold_distance = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
+  // The same rejections by the branch that proposed the point: where a strategy's own
+  // constructions still hit the boundary, and where only its fallbacks do.
+  std::uint64_t rejected_by_branch[kBranchCount] = {};
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
