@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -270,7 +271,7 @@ int run_mesh(const std::vector<std::string>& args) {
     const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
     std::printf("note        two facets meet at %.2g degrees from flat; if that is rounding, --coplanar-tolerance %g "
                 "should merge them\n",
-                std::asin(std::min(1.0, st.fold_sine)) * 180 / 3.14159265358979323846, suggest);
+                std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi, suggest);
   }
   if (st.points_put_on_facets)
     std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",

@@ -234,7 +234,6 @@ double Domain::bounding_diagonal(const core::Delaunay& mesh) {
   return lo[0] <= hi[0] ? std::sqrt(dist2(lo, hi)) : 0.0;
 }
 
-
 void Domain::attach_near_vertices(const core::Delaunay& mesh, double limit) {
   std::vector<UnitPlane> planes;
   for (const Plane& p : facet_plane_) planes.emplace_back(p);

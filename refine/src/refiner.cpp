@@ -8,6 +8,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <numbers>
 #include <set>
 #include <stdexcept>
 #include <unordered_set>
@@ -715,7 +716,7 @@ class Engine {
   bool cavity_valid_ = false;
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
-  const double min_dihedral_ = p_.min_dihedral_deg * (3.14159265358979323846 / 180.0);
+  const double min_dihedral_ = p_.min_dihedral_deg * (std::numbers::pi / 180.0);
   const double cos_min_dihedral_ = std::cos(min_dihedral_), sin_min_dihedral_ = std::sin(min_dihedral_);
 };
 
@@ -736,8 +737,8 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
   fq.rho = make_hist(0.6, 0.1, 25);
   fq.sigma_normalized = make_hist(0, 0.1, 30);
   fq.min_dihedral_deg = 180, fq.min_sigma = kInf, fq.min_sigma_normalized = kInf;
-  constexpr double kDeg = 180.0 / 3.14159265358979323846;
-  const double bound = params.min_dihedral_deg * (3.14159265358979323846 / 180.0);  // the engine's min_dihedral_, to the bit
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  const double bound = params.min_dihedral_deg * (std::numbers::pi / 180.0);  // the engine's min_dihedral_, to the bit
   const double cos_bound = std::cos(bound), sin_bound = std::sin(bound);
   mesh.for_each_finite_tet([&](TetId t) {
     if (std::binary_search(skip.begin(), skip.end(), t)) return;
