@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -78,6 +79,16 @@ void print_duplicates(const std::string& input, const core::PointSet& points, co
   std::printf("%s\n", dups.size() > shown ? ", ..." : "");
 }
 
+// Refinement can take minutes: a mistyped output directory fails before it, not after
+// (the files themselves are still written to a temporary name and renamed at the end).
+void check_output_directory(const std::string& path, const char* option) {
+  if (path.empty()) return;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
+    throw core::IoError(std::string(option) + " " + path + ": directory '" + dir.string() + "' does not exist");
+}
+
 int run_delaunay(const std::vector<std::string>& args) {
   std::string input, output;
   bool check = false;
@@ -96,6 +107,7 @@ int run_delaunay(const std::vector<std::string>& args) {
     }
   }
   if (input.empty()) throw UsageError("delaunay needs a point file");
+  check_output_directory(output, "-o");
 
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -243,6 +255,8 @@ int run_mesh(const std::vector<std::string>& args) {
     else throw UsageError("unexpected argument '" + a + "'");
   }
   if (input.empty()) throw UsageError("mesh needs a point file");
+  check_output_directory(output, "-o");
+  check_output_directory(log_path, "--log");
   const core::PointSet points = core::read_points(input);
   core::Delaunay dt;
   try {

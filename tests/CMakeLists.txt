@@ -65,6 +65,12 @@ set_tests_properties(cli.mesh_rotated_thin_box PROPERTIES
   PASS_REGULAR_EXPRESSION "6 facets, 12 segments \\(grown from 11 exactly planar pieces.*bounds      met.*check       valid" LABELS cli)
 add_test(NAME cli.mesh_bad_coplanar_tolerance COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --coplanar-tolerance -1)
 set_tests_properties(cli.mesh_bad_coplanar_tolerance PROPERTIES WILL_FAIL TRUE LABELS cli)
+# A mistyped output directory is reported before refining (no 'steiner' line), not after.
+add_test(NAME cli.mesh_bad_output_directory COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz
+  -o /nonexistent/dir/mesh)
+set_tests_properties(cli.mesh_bad_output_directory PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: -o /nonexistent/dir/mesh: directory '/nonexistent/dir' does not exist"
+  FAIL_REGULAR_EXPRESSION "steiner" LABELS cli)
 add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
 set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
 # A repeated input point is merged, and the summary names its line and the line it repeats.

@@ -47,10 +47,17 @@ long parse_long(std::string_view tok, const std::string& file, std::size_t line)
   return x;
 }
 
+// Shortest round-trip form: std::to_string's %f prints 1e-50 as 0.000000 and 1e300 as
+// 301 digits, neither of which tells the user which value was out of range.
+std::string shortest(double x) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, x).ptr);
+}
+
 void add_point(PointSet& ps, const double p[3], const std::string& file, std::size_t line) {
   for (int k = 0; k < 3; ++k)
     if (!predicates::is_admissible(p[k]))
-      throw ParseError(file, line, "coordinate " + std::string(1, "xyz"[k]) + " = " + std::to_string(p[k]) +
+      throw ParseError(file, line, "coordinate " + std::string(1, "xyz"[k]) + " = " + shortest(p[k]) +
                                        " is outside the exact range (finite, 0 or magnitude in [2^" +
                                        std::to_string(predicates::kMinExponent) + ", 2^" +
                                        std::to_string(predicates::kMaxExponent) + "])");

@@ -59,7 +59,10 @@ TEST(PointIo, ParseErrorsNameFileAndLine) {
       << parse_error(bad_number);
   EXPECT_NE(parse_error(temp_file("d.xyz", "0 0 0\n1 2\n")).find(":2: expected 'x y z', found 2"), std::string::npos);
   EXPECT_NE(parse_error(temp_file("e.xyz", "0 0 nan\n")).find(":1: coordinate z"), std::string::npos);
-  EXPECT_NE(parse_error(temp_file("f.xyz", "1e300 0 0\n")).find("outside the exact range"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("f.xyz", "1e300 0 0\n")).find("x = 1e+300 is outside the exact range"), std::string::npos)
+      << parse_error(temp_file("f.xyz", "1e300 0 0\n"));
+  // A tiny value is named as it is, not rounded to 0.000000.
+  EXPECT_NE(parse_error(temp_file("f2.xyz", "0 1e-50 0\n")).find("y = 1e-50 is outside"), std::string::npos);
   EXPECT_NE(parse_error(temp_file("g.node", "3 3 0 0\n1 0 0 0\n3 1 1 1\n")).find(":3: point index 3, expected 2"),
             std::string::npos);
   EXPECT_NE(parse_error(temp_file("h.node", "3 2 0 0\n")).find(":1: dimension is 2"), std::string::npos);
