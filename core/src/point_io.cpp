@@ -121,9 +121,11 @@ PointSet read_points(const std::string& path) {
     return ps;
   }
   if (ends_with(path, ".off")) {
-    // OFF: "OFF", then "<#vertices> <#faces> <#edges>", then the vertices (faces ignored:
-    // the point set is what is triangulated here).
-    long count = -1;
+    // OFF: "OFF", then "<#vertices> <#faces> [<#edges>]", the vertices, then the faces
+    // "<n> i_1 .. i_n [colour]". The faces do not shape the domain here (it is the
+    // vertices' convex hull) but they are checked: a face naming a vertex the file does
+    // not have means the file is not what the user thinks it is.
+    long count = -1, faces = -1, faces_read = 0;
     bool magic = false;
     while (std::getline(in, text)) {
       ++lineno;
@@ -138,19 +140,39 @@ PointSet read_points(const std::string& path) {
       if (count < 0) {
         if (tok.size() < 2) throw ParseError(path, lineno, "expected '<#vertices> <#faces> [<#edges>]'");
         count = parse_long(tok[0], path, lineno);
+        faces = parse_long(tok[1], path, lineno);
         if (count < 0) throw ParseError(path, lineno, "negative vertex count");
-        if (count == 0) break;
+        if (faces < 0) throw ParseError(path, lineno, "negative face count");
+        if (count == 0 && faces == 0) break;
         continue;
       }
-      if (tok.size() != 3) throw ParseError(path, lineno, "expected a vertex 'x y z', found " + std::to_string(tok.size()) + " fields");
-      const double p[3] = {parse_double(tok[0], path, lineno), parse_double(tok[1], path, lineno),
-                           parse_double(tok[2], path, lineno)};
-      add_point(ps, p, path, lineno);
-      if (static_cast<long>(ps.size()) == count) break;
+      if (static_cast<long>(ps.size()) < count) {
+        if (tok.size() != 3)
+          throw ParseError(path, lineno, "expected a vertex 'x y z', found " + std::to_string(tok.size()) + " fields");
+        const double p[3] = {parse_double(tok[0], path, lineno), parse_double(tok[1], path, lineno),
+                             parse_double(tok[2], path, lineno)};
+        add_point(ps, p, path, lineno);
+        if (static_cast<long>(ps.size()) == count && faces == 0) break;
+        continue;
+      }
+      const long n = parse_long(tok[0], path, lineno);
+      const std::string face = "face " + std::to_string(faces_read);
+      if (n < 3) throw ParseError(path, lineno, face + " has " + std::to_string(n) + " vertices, expected at least 3");
+      if (static_cast<long>(tok.size()) < n + 1)
+        throw ParseError(path, lineno, face + " lists " + std::to_string(tok.size() - 1) + " of its " + std::to_string(n) + " vertices");
+      for (long k = 1; k <= n; ++k) {
+        const long v = parse_long(tok[static_cast<std::size_t>(k)], path, lineno);
+        if (v < 0 || v >= count)
+          throw ParseError(path, lineno, face + " names vertex " + std::to_string(v) + ", but the vertices are 0.." +
+                                             std::to_string(count - 1));
+      }
+      if (++faces_read == faces) break;
     }
     if (count < 0) throw ParseError(path, lineno, "missing OFF header");
     if (static_cast<long>(ps.size()) != count)
       throw ParseError(path, lineno, "file ends after " + std::to_string(ps.size()) + " of " + std::to_string(count) + " vertices");
+    if (faces_read != faces)
+      throw ParseError(path, lineno, "file ends after " + std::to_string(faces_read) + " of " + std::to_string(faces) + " faces");
     return ps;
   }
   while (std::getline(in, text)) {

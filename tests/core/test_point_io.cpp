@@ -46,11 +46,23 @@ TEST(PointIo, ReadsXyzAndNode) {
 }
 
 TEST(PointIo, ReadsOffVertices) {
-  const auto off = sc::read_points(temp_file("a.off", "OFF\n4 4 0\n\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n"));
+  const auto off = sc::read_points(temp_file("a.off", "OFF\n4 4 0\n\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n"
+                                                         "3 0 2 3 255 0 0\n3 1 2 3\n"));
   EXPECT_EQ(off.size(), 4u);
   EXPECT_EQ(off.xyz[11], 1.0);
   EXPECT_NE(parse_error(temp_file("b.off", "OFX\n")).find(":1: expected the 'OFF' header"), std::string::npos);
   EXPECT_NE(parse_error(temp_file("c.off", "OFF\n3 1 0\n0 0 0\n1 1\n")).find(":4: expected a vertex"), std::string::npos);
+  // The faces do not shape the domain, but a face naming a missing vertex, a short face
+  // line or a missing face means the file is not what it claims to be.
+  const std::string head = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n";
+  EXPECT_NE(parse_error(temp_file("d.off", head + "3 0 1 3\n")).find(":6: face 0 names vertex 3, but the vertices are 0..2"),
+            std::string::npos)
+      << parse_error(temp_file("d.off", head + "3 0 1 3\n"));
+  EXPECT_NE(parse_error(temp_file("e.off", head + "3 0 1\n")).find(":6: face 0 lists 2 of its 3 vertices"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("f.off", head + "2 0 1\n")).find(":6: face 0 has 2 vertices"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("g.off", head)).find("file ends after 0 of 1 faces"), std::string::npos);
+  EXPECT_NE(parse_error(temp_file("h.off", "OFF\n3 -1 0\n")).find(":2: negative face count"), std::string::npos);
+  EXPECT_EQ(sc::read_points(temp_file("i.off", head + "3 0 1 2\n")).size(), 3u);
 }
 
 TEST(PointIo, ParseErrorsNameFileAndLine) {

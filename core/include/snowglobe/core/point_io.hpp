@@ -4,8 +4,10 @@
 // Input: plain text .xyz (one "x y z" per line; blank lines and '#' comments ignored;
 // extra columns are an error) and TetGen .node ("<#points> <dim=3> <#attributes>
 // <#markers 0|1>", then "<index> x y z [attributes] [marker]", indices consecutive from
-// 0 or 1), and the vertices of an OFF file (faces ignored). Output: TetGen .node/.ele as the TetGen manual documents them, 1-based,
-// tets positively oriented (right-handed, as TetGen writes them). Files are written to
+// 0 or 1), and the vertices of an OFF file (its faces are checked -- arity, indices in
+// range, as many as the header says -- but do not shape the domain, which is the
+// vertices' convex hull). Output: TetGen .node/.ele as the TetGen manual documents them,
+// 1-based, tets positively oriented (right-handed, as TetGen writes them). Files are written to
 // a temporary name and renamed, so a failed write never leaves a partial file.
 
 #include <cstddef>
