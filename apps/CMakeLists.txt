@@ -1,6 +1,7 @@
 add_executable(snowglobe_cli snowglobe.cpp)
 set_target_properties(snowglobe_cli PROPERTIES OUTPUT_NAME snowglobe)
 target_link_libraries(snowglobe_cli PRIVATE snowglobe::snowglobe)
+target_compile_definitions(snowglobe_cli PRIVATE SNOWGLOBE_VERSION="${PROJECT_VERSION}")
 snowglobe_set_warnings(snowglobe_cli)
 snowglobe_strict_fp(snowglobe_cli)
 install(TARGETS snowglobe_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -58,7 +58,9 @@ constexpr const char* kUsage =
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
     "      CSV line per insertion; --check runs the exact validity checker. Exit status 5\n"
-    "      when the insertion budget ran out.\n";
+    "      when the insertion budget ran out.\n"
+    "\n"
+    "snowglobe --help (or COMMAND --help) prints this; snowglobe --version the version.\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -387,8 +389,18 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, args.empty() ? stderr : stdout);
       return args.empty() ? 2 : 0;
     }
+    if (args[0] == "--version") {
+      std::puts("snowglobe " SNOWGLOBE_VERSION);
+      return 0;
+    }
     const std::string command = args[0];
     args.erase(args.begin());
+    // `snowglobe mesh --help` is how a TetGen or CGAL user asks; it is not a bad option.
+    for (const std::string& a : args)
+      if (a == "-h" || a == "--help") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      }
     if (command == "delaunay") return run_delaunay(args);
     if (command == "solve") return run_solve(args);
     if (command == "mesh") return run_mesh(args);

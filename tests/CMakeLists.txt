@@ -37,6 +37,12 @@ endif()
 if(TARGET snowglobe_cli)
 add_test(NAME cli.delaunay COMMAND snowglobe_cli delaunay ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --check)
 set_tests_properties(cli.delaunay PROPERTIES PASS_REGULAR_EXPRESSION "check       valid" LABELS cli)
+add_test(NAME cli.mesh_help COMMAND snowglobe_cli mesh --help)
+# The usage alone: "snowglobe: unknown option" before it (exit 2) was the old answer.
+set_tests_properties(cli.mesh_help PROPERTIES PASS_REGULAR_EXPRESSION "mesh POINTS \\[--strategy NAME\\]"
+                     FAIL_REGULAR_EXPRESSION "snowglobe: " LABELS cli)
+add_test(NAME cli.version COMMAND snowglobe_cli --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "^snowglobe ${PROJECT_VERSION}" LABELS cli)
 add_test(NAME cli.solve COMMAND snowglobe_cli solve ${PROJECT_SOURCE_DIR}/examples/problems/snow_globe.txt)
 set_tests_properties(cli.solve PROPERTIES PASS_REGULAR_EXPRESSION "status      optimal" LABELS cli)
 # --tight: the exact rebuild's enclosure agrees to 15 digits.
