@@ -156,15 +156,16 @@ PointSet read_points(const std::string& path) {
         continue;
       }
       const long n = parse_long(tok[0], path, lineno);
-      const std::string face = "face " + std::to_string(faces_read);
-      if (n < 3) throw ParseError(path, lineno, face + " has " + std::to_string(n) + " vertices, expected at least 3");
+      const auto face = [&] { return "face " + std::to_string(faces_read); };
+      if (n < 3) throw ParseError(path, lineno, face() + " has " + std::to_string(n) + " vertices, expected at least 3");
       if (static_cast<long>(tok.size()) < n + 1)
-        throw ParseError(path, lineno, face + " lists " + std::to_string(tok.size() - 1) + " of its " + std::to_string(n) + " vertices");
+        throw ParseError(path, lineno, face() + " lists " + std::to_string(tok.size() - 1) + " of its " + std::to_string(n) + " vertices");
       for (long k = 1; k <= n; ++k) {
         const long v = parse_long(tok[static_cast<std::size_t>(k)], path, lineno);
         if (v < 0 || v >= count)
-          throw ParseError(path, lineno, face + " names vertex " + std::to_string(v) + ", but the vertices are 0.." +
-                                             std::to_string(count - 1));
+          throw ParseError(path, lineno, face() + " names vertex " + std::to_string(v) +
+                                             (count == 0 ? ", but the file has no vertices"
+                                                         : ", but the vertices are 0.." + std::to_string(count - 1)));
       }
       if (++faces_read == faces) break;
     }
