@@ -30,7 +30,8 @@ constexpr const char* kUsage =
     "      Delaunay triangulation of a point set (.xyz: 'x y z' lines; TetGen .node; the\n"
     "      vertices of an .off surface).\n"
     "      Prints vertex and tet counts and the time spent; -o writes PREFIX.node and\n"
-    "      PREFIX.ele (TetGen format, 1-based); --check runs the exact validity checker.\n"
+    "      PREFIX.ele (TetGen format, 1-based) and PREFIX.face (the hull's triangles,\n"
+    "      marker 1); --check runs the exact validity checker.\n"
     "  solve PROBLEM [--pruned | --brute-force] [--exact] [--tight]\n"
     "      Certified Steiner-point optimisation: maximise the minimum distance to the\n"
     "      sites (or weighted planes) over the region of a problem file (format:\n"
@@ -56,9 +57,10 @@ constexpr const char* kUsage =
     "      that close to a facet or a segment are put on it.\n"
     "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
-    "      statistics and the final quality; -o writes PREFIX.node/.ele; --log writes one\n"
-    "      CSV line per insertion; --check runs the exact validity checker. Exit status 5\n"
-    "      when the insertion budget ran out.\n"
+    "      statistics and the final quality; -o writes PREFIX.node/.ele/.face (.face: the\n"
+    "      boundary triangles, marked with their hull facet's number from 1); --log\n"
+    "      writes one CSV line per insertion; --check runs the exact validity checker.\n"
+    "      Exit status 5 when the insertion budget ran out.\n"
     "\n"
     "snowglobe --help (or COMMAND --help) prints this; snowglobe --version the version.\n";
 
@@ -144,7 +146,7 @@ int run_delaunay(const std::vector<std::string>& args) {
   }
   if (!output.empty()) {
     core::write_tetgen(dt, output);
-    std::printf("wrote       %s.node, %s.ele\n", output.c_str(), output.c_str());
+    std::printf("wrote       %s.node, %s.ele, %s.face\n", output.c_str(), output.c_str(), output.c_str());
   }
   return 0;
 }
@@ -374,8 +376,8 @@ int run_mesh(const std::vector<std::string>& args) {
     std::printf("wrote       %s (%zu events)\n", log_path.c_str(), log.size());
   }
   if (!output.empty()) {
-    core::write_tetgen(dt, output, r.flat_boundary_tets);
-    std::printf("wrote       %s.node, %s.ele\n", output.c_str(), output.c_str());
+    core::write_tetgen(dt, output, r.flat_boundary_tets, r.boundary_faces);
+    std::printf("wrote       %s.node, %s.ele, %s.face\n", output.c_str(), output.c_str(), output.c_str());
   }
   return r.budget_exhausted ? 5 : 0;
 }

@@ -206,7 +206,23 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   }
 }
 
-void write_tetgen(const Delaunay& dt, const std::string& prefix) { write_tetgen(dt, prefix, {}); }
+std::vector<FaceRecord> hull_faces(const Delaunay& dt) {
+  std::vector<FaceRecord> out;
+  out.reserve(dt.num_ghost_tets());
+  // A ghost tet (a, b, c, ghost) is oriented as if the ghost were beyond the hull facet,
+  // so (a, b, c) turns counterclockwise seen from outside (tet_mesh.hpp).
+  for (TetId t = 0; t < dt.tet_capacity(); ++t) {
+    if (dt.is_dead(t) || !dt.is_ghost(t)) continue;
+    const VertexId* v = dt.vertices(t);
+    out.push_back({{v[0], v[1], v[2]}, 1});
+  }
+  return out;
+}
+
+void write_tetgen(const Delaunay& dt, const std::string& prefix) {
+  const std::vector<FaceRecord> faces = dt.dimension() == 3 ? hull_faces(dt) : std::vector<FaceRecord>{};
+  write_tetgen(dt, prefix, {}, faces);
+}
 
 namespace {
 // Numbers appended as ostream would write them (integers; doubles with precision 17,
@@ -221,7 +237,8 @@ void append_double(std::string& out, double x) {
 }
 }  // namespace
 
-void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip) {
+void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip,
+                  std::span<const FaceRecord> faces) {
   std::vector<std::uint32_t> number(dt.vertex_capacity(), 0);
   std::string node, ele;
   std::uint32_t n = 0;
@@ -256,8 +273,23 @@ void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const
     }
     ele += '\n';
   });
+  // TetGen's .face: "<#faces> <1: markers>", then "<index> a b c <marker>".
+  std::string face;
+  face.reserve(40 * (faces.size() + 1));
+  append_integer(face, faces.size());
+  face += "  1\n";
+  k = 0;
+  for (const FaceRecord& f : faces) {
+    append_integer(face, ++k);
+    for (VertexId v : f.v) {
+      face += "  ";
+      append_integer(face, number[v]);
+    }
+    face += "  " + std::to_string(f.marker) + '\n';
+  }
   write_file_atomically(prefix + ".node", node);
   write_file_atomically(prefix + ".ele", ele);
+  write_file_atomically(prefix + ".face", face);
 }
 
 }  // namespace snowglobe::core

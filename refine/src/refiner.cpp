@@ -205,7 +205,18 @@ class Engine {
     m_.set_debug_checks(false);
     stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     m_.for_each_finite_tet([&](TetId t) {
-      if (flat_[t]) result.flat_boundary_tets.push_back(t);
+      if (flat_[t]) {
+        result.flat_boundary_tets.push_back(t);
+        return;
+      }
+      const VertexId* v = m_.vertices(t);
+      for (int f = 0; f < 4; ++f) {
+        if (!boundary_face(t, f)) continue;
+        // kFacetVertex turns counterclockwise seen from v[f], inside: reversed, outside.
+        const VertexId a = v[core::kFacetVertex[f][0]], b = v[core::kFacetVertex[f][1]], c = v[core::kFacetVertex[f][2]];
+        const VertexId abc[3] = {a, b, c};
+        result.boundary_faces.push_back({{a, c, b}, domain_.common_facet(abc, 3) + 1});
+      }
     });
     result.stats = stats_;
     result.quality = measure_quality(m_, p_, result.flat_boundary_tets);

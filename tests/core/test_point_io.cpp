@@ -91,7 +91,30 @@ TEST(PointIo, WritesTetgenFilesOneBased) {
   EXPECT_EQ(slurp(prefix + ".node").substr(0, 12), "4  3  0  0\n1");
   const std::string ele = slurp(prefix + ".ele");
   EXPECT_EQ(ele.substr(0, 9), "1  4  0\n1");
+  // The hull's four triangles, marker 1, each counterclockwise seen from outside: its
+  // right-hand normal points away from the tet's centroid (the .node numbering is the
+  // input order, the duplicate left out).
+  std::istringstream face(slurp(prefix + ".face"));
+  int count = 0, markers = 0;
+  face >> count >> markers;
+  ASSERT_EQ(count, 4);
+  EXPECT_EQ(markers, 1);
+  const double pts[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  int seen = 0;
+  for (int i = 0; i < count; ++i) {
+    int index = 0, a = 0, b = 0, c = 0, marker = 0;
+    face >> index >> a >> b >> c >> marker;
+    ASSERT_TRUE(face && index == i + 1 && marker == 1 && a >= 1 && a <= 4 && b >= 1 && b <= 4 && c >= 1 && c <= 4);
+    const double *pa = pts[a - 1], *pb = pts[b - 1], *pc = pts[c - 1];
+    double u[3], w[3], n[3], g[3];
+    for (int k = 0; k < 3; ++k) u[k] = pb[k] - pa[k], w[k] = pc[k] - pa[k], g[k] = (pa[k] + pb[k] + pc[k]) / 3 - 0.25;
+    n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+    EXPECT_GT(n[0] * g[0] + n[1] * g[1] + n[2] * g[2], 0) << "face " << i + 1 << " turns inwards";
+    seen |= 1 << (9 - a - b - c);  // bit v - 1 for the vertex v the face leaves out
+  }
+  EXPECT_EQ(seen, 15);
   EXPECT_FALSE(fs::exists(prefix + ".node.tmp"));
+  EXPECT_FALSE(fs::exists(prefix + ".face.tmp"));
   EXPECT_THROW(sc::write_tetgen(dt, "/nonexistent/dir/out"), sc::IoError);
 }
 

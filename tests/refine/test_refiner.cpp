@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/core/point_io.hpp>
 #include <snowglobe/core/validity.hpp>
 #include <snowglobe/refine/construction.hpp>
 #include <snowglobe/refine/refiner.hpp>
@@ -99,6 +101,45 @@ void check_inside_box(const sc::Delaunay& dt, double sx, double sy, double sz) {
   }
 }
 
+// RefineResult::boundary_faces of a refined box [0,sx]x[0,sy]x[0,sz]: a closed surface
+// (each directed edge once and its reverse once), every face counterclockwise seen from
+// outside, the faces of one marker on one face plane of the box, six markers, and each
+// marker's area that face's.
+void check_box_boundary(const sc::Delaunay& dt, const sr::RefineResult& r, double sx, double sy, double sz) {
+  const double size[3] = {sx, sy, sz}, centre[3] = {sx / 2, sy / 2, sz / 2};
+  std::map<std::pair<sc::VertexId, sc::VertexId>, int> edges;
+  std::map<int, double> area;
+  std::map<int, std::pair<int, double>> plane;  // marker -> (axis, coordinate)
+  for (const sc::FaceRecord& f : r.boundary_faces) {
+    const double *a = dt.point(f.v[0]), *b = dt.point(f.v[1]), *c = dt.point(f.v[2]);
+    double u[3], w[3], g[3];
+    for (int k = 0; k < 3; ++k) u[k] = b[k] - a[k], w[k] = c[k] - a[k], g[k] = (a[k] + b[k] + c[k]) / 3 - centre[k];
+    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    ASSERT_GT(n[0] * g[0] + n[1] * g[1] + n[2] * g[2], 0) << "boundary face " << f.v[0] << " " << f.v[1] << " " << f.v[2] << " turns inwards";
+    area[f.marker] += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    // The face's plane: the axis its normal follows.
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::fabs(n[k]) > std::fabs(n[axis])) axis = k;
+    const double value = n[axis] > 0 ? size[axis] : 0.0;
+    for (const double* p : {a, b, c})
+      ASSERT_NEAR(p[axis], value, 1e-12 * size[axis]) << "boundary face off the box's face " << "xyz"[axis] << " = " << value;
+    const auto [it, fresh] = plane.insert({f.marker, {axis, value}});
+    ASSERT_TRUE(fresh || it->second == std::make_pair(axis, value)) << "marker " << f.marker << " on two planes";
+    for (int i = 0; i < 3; ++i) ++edges[{f.v[static_cast<std::size_t>(i)], f.v[static_cast<std::size_t>((i + 1) % 3)]}];
+  }
+  for (const auto& [e, n] : edges) {
+    ASSERT_EQ(n, 1) << "directed boundary edge " << e.first << "-" << e.second << " " << n << " times";
+    ASSERT_EQ(edges.count({e.second, e.first}), 1u) << "boundary edge " << e.first << "-" << e.second << " has one side";
+  }
+  ASSERT_EQ(area.size(), 6u);
+  for (const auto& [marker, a] : area) {
+    EXPECT_GE(marker, 1);
+    const int axis = plane[marker].first;
+    EXPECT_NEAR(a, size[(axis + 1) % 3] * size[(axis + 2) % 3], 1e-9) << "marker " << marker;
+  }
+}
+
 struct Case {
   sr::StrategyKind strategy;
   double rho;
@@ -136,6 +177,7 @@ TEST_P(EveryStrategy, MeetsTheBoundsAndStaysDelaunay) {
   const sc::ValidityReport report = sc::check_validity(dt);
   ASSERT_TRUE(report.valid()) << report.summary();
   check_inside_box(dt, 1, 1, 1);
+  check_box_boundary(dt, r, 1, 1, 1);
   check_log(log, params);
 }
 
@@ -238,6 +280,7 @@ TEST(Refiner, MaximumVolumeAndSizeField) {
     EXPECT_LE(q.volume, params.max_volume);
   });
   check_inside_box(dt, 2, 1, 1);
+  check_box_boundary(dt, r, 2, 1, 1);
 
   // A graded size field: fine near the origin.
   sc::Delaunay graded;

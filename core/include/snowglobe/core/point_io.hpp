@@ -7,9 +7,11 @@
 // 0 or 1), and the vertices of an OFF file (its faces are checked -- arity, indices in
 // range, as many as the header says -- but do not shape the domain, which is the
 // vertices' convex hull). Output: TetGen .node/.ele as the TetGen manual documents them,
-// 1-based, tets positively oriented (right-handed, as TetGen writes them). Files are written to
-// a temporary name and renamed, so a failed write never leaves a partial file.
+// 1-based, tets positively oriented (right-handed, as TetGen writes them), and .face
+// (boundary triangles with markers). Files are written to a temporary name and renamed,
+// so a failed write never leaves a partial file.
 
+#include <array>
 #include <cstddef>
 #include <stdexcept>
 #include <span>
@@ -48,11 +50,25 @@ struct PointSet {
 // is checked admissible for the exact predicates (else ParseError naming the line).
 PointSet read_points(const std::string& path);
 
-// Writes PREFIX.node and PREFIX.ele of the finite tets; vertices not in the
-// triangulation (duplicates, removed) are left out and the rest renumbered from 1.
+// A boundary triangle for PREFIX.face: its vertices, counterclockwise seen from outside
+// the mesh (the right-hand normal points out), and its boundary marker.
+struct FaceRecord {
+  std::array<VertexId, 3> v;
+  int marker;
+};
+
+// The convex hull's triangles (one per ghost tet), counterclockwise seen from outside,
+// marker 1 (TetGen's marker for a hull face of a point set). O(number of tets).
+std::vector<FaceRecord> hull_faces(const Delaunay& dt);
+
+// Writes PREFIX.node and PREFIX.ele of the finite tets, and PREFIX.face of the hull
+// (hull_faces); vertices not in the triangulation (duplicates, removed) are left out and
+// the rest renumbered from 1, in .ele and .face alike.
 void write_tetgen(const Delaunay& dt, const std::string& prefix);
-// The same without the finite tets in skip (distinct ids; e.g. refine's flat boundary tets).
-void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip);
+// The same without the finite tets in skip (distinct ids; e.g. refine's flat boundary
+// tets) and with faces (vertices in the triangulation) as PREFIX.face.
+void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const TetId> skip,
+                  std::span<const FaceRecord> faces);
 
 // Writes text to path through a temporary file and an atomic rename.
 void write_file_atomically(const std::string& path, const std::string& text);

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
+#include <snowglobe/core/point_io.hpp>
 
 namespace snowglobe::refine {
 
@@ -187,6 +188,11 @@ struct RefineResult {
   // lie on one input facet (see the top of this header). Sorted; empty when every
   // boundary point landed exactly on its facet. Valid until the mesh changes.
   std::vector<core::TetId> flat_boundary_tets;
+  // The domain's boundary: each face of a domain tet with a ghost or flat tet across,
+  // counterclockwise seen from outside, marked with its input facet's number + 1 (as
+  // TetGen numbers facets; facets are numbered as RefineStats::facets counts them). For
+  // core::write_tetgen's PREFIX.face. Valid until the mesh changes.
+  std::vector<core::FaceRecord> boundary_faces;
   RefineStats stats;
   FinalQuality quality;
 };
