@@ -245,8 +245,12 @@ void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const
   for (VertexId v = 0; v < dt.vertex_capacity(); ++v)
     if (dt.in_mesh(v)) number[v] = ++n;
   node.reserve(80 * (std::size_t{n} + 1));
+  // TetGen's point boundary markers: 1 on the boundary (a vertex of a face), 0 inside.
+  std::vector<std::uint8_t> on_boundary(dt.vertex_capacity(), 0);
+  for (const FaceRecord& f : faces)
+    for (VertexId v : f.v) on_boundary[v] = 1;
   append_integer(node, n);
-  node += "  3  0  0\n";
+  node += "  3  0  1\n";
   for (VertexId v = 0; v < dt.vertex_capacity(); ++v) {
     if (!dt.in_mesh(v)) continue;
     const double* p = dt.point(v);
@@ -255,7 +259,7 @@ void write_tetgen(const Delaunay& dt, const std::string& prefix, std::span<const
       node += "  ";
       append_double(node, p[k]);
     }
-    node += '\n';
+    node += on_boundary[v] ? "  1\n" : "  0\n";
   }
   std::vector<TetId> sorted(skip.begin(), skip.end());
   std::sort(sorted.begin(), sorted.end());

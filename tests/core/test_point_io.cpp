@@ -24,6 +24,14 @@ std::string slurp(const std::string& path) {
   std::ifstream in(path);
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
+// The points and their centroid (inside their hull when it is 3D).
+std::vector<double> with_centroid(std::vector<double> xyz) {
+  double c[3] = {0, 0, 0};
+  const double n = static_cast<double>(xyz.size() / 3);
+  for (std::size_t i = 0; i < xyz.size(); ++i) c[i % 3] += xyz[i] / n;
+  xyz.insert(xyz.end(), c, c + 3);
+  return xyz;
+}
 std::string parse_error(const std::string& path) {
   try {
     sc::read_points(path);
@@ -88,7 +96,7 @@ TEST(PointIo, WritesTetgenFilesOneBased) {
   dt.insert_range(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});
   const std::string prefix = (fs::temp_directory_path() / ("snowglobe_out_" + std::to_string(::getpid()))).string();
   sc::write_tetgen(dt, prefix);
-  EXPECT_EQ(slurp(prefix + ".node").substr(0, 12), "4  3  0  0\n1");
+  EXPECT_EQ(slurp(prefix + ".node").substr(0, 12), "4  3  0  1\n1");
   const std::string ele = slurp(prefix + ".ele");
   EXPECT_EQ(ele.substr(0, 9), "1  4  0\n1");
   // The hull's four triangles, marker 1, each counterclockwise seen from outside: its
@@ -122,9 +130,10 @@ TEST(PointIo, WritesTetgenFilesOneBased) {
 // oracle here), and read back bit for bit: magnitudes from 1e-9 to 1e20, negative zero,
 // and thirds that need all 17 digits.
 TEST(PointIo, TetgenCoordinatesRoundTripInStreamFormat) {
-  const std::vector<double> xyz = {0.1,   -2.5e-7, 1e20, 1.0 / 3, 7,      -3.25, 123456.789, -1e-9,
+  std::vector<double> xyz = {0.1,   -2.5e-7, 1e20, 1.0 / 3, 7,      -3.25, 123456.789, -1e-9,
                                    2,     -0.0,    0.5,  1e-5,    2.0 / 3, 4e3,  -5,         1e15,
                                    0.25,  3e-3};
+  xyz = with_centroid(xyz);  // an interior point, for the boundary markers
   sc::Delaunay dt;
   dt.insert_range(xyz);
   ASSERT_EQ(dt.dimension(), 3);
@@ -132,13 +141,20 @@ TEST(PointIo, TetgenCoordinatesRoundTripInStreamFormat) {
   sc::write_tetgen(dt, prefix);
   std::ostringstream expect;
   expect.precision(17);
-  expect << dt.num_vertices() << "  3  0  0\n";
-  std::uint32_t n = 0;
+  expect << dt.num_vertices() << "  3  0  1\n";
+  // The boundary marker: 1 on the hull (a vertex of a ghost tet), 0 inside.
+  std::vector<int> on_hull(dt.vertex_capacity(), 0);
+  for (sc::TetId t = 0; t < dt.tet_capacity(); ++t)
+    if (!dt.is_dead(t) && dt.is_ghost(t))
+      for (int i = 0; i < 3; ++i) on_hull[dt.vertices(t)[i]] = 1;
+  std::uint32_t n = 0, inside = 0;
   for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
     if (!dt.in_mesh(v)) continue;
     const double* p = dt.point(v);
-    expect << ++n << "  " << p[0] << "  " << p[1] << "  " << p[2] << "\n";
+    expect << ++n << "  " << p[0] << "  " << p[1] << "  " << p[2] << "  " << on_hull[v] << "\n";
+    inside += on_hull[v] == 0;
   }
+  EXPECT_GT(inside, 0u) << "the test needs an interior point";
   EXPECT_EQ(slurp(prefix + ".node"), expect.str());
   const auto back = sc::read_points(prefix + ".node");
   ASSERT_EQ(back.xyz.size(), xyz.size());

@@ -63,7 +63,8 @@ std::vector<FaceRecord> hull_faces(const Delaunay& dt);
 
 // Writes PREFIX.node and PREFIX.ele of the finite tets, and PREFIX.face of the hull
 // (hull_faces); vertices not in the triangulation (duplicates, removed) are left out and
-// the rest renumbered from 1, in .ele and .face alike.
+// the rest renumbered from 1, in .ele and .face alike. Each .node point carries TetGen's
+// boundary marker: 1 for a vertex of a .face triangle, 0 for the others.
 void write_tetgen(const Delaunay& dt, const std::string& prefix);
 // The same without the finite tets in skip (distinct ids; e.g. refine's flat boundary
 // tets) and with faces (vertices in the triangulation) as PREFIX.face.
