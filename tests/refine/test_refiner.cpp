@@ -323,6 +323,41 @@ TEST(Refiner, DegenerateLatticeInput) {
   }
 }
 
+// Nothing in the engine, the strategies or the solver may depend on the units: scaled by
+// a power of two (exact in binary floating point), the same input refines to the same
+// mesh scaled, vertex for vertex. An absolute tolerance anywhere would break this.
+TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
+  const std::uint64_t seed = st::test_seed(21);
+  const std::vector<double> unit = box_points(static_cast<std::size_t>(st::scaled(40)), seed);
+  for (sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                                sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
+    sr::RefineParams params;
+    params.strategy = kind;
+    params.rho_bar = 1.4;
+    sc::Delaunay base;
+    base.insert_range(unit);
+    const sr::RefineResult r0 = sr::refine(base, params);
+    for (int e : {-60, 60}) {
+      std::vector<double> xyz = unit;
+      for (double& x : xyz) x = std::ldexp(x, e);
+      sc::Delaunay dt;
+      dt.insert_range(xyz);
+      sr::RefineParams scaled = params;
+      const sr::RefineResult r = sr::refine(dt, scaled);
+      ASSERT_EQ(dt.vertex_capacity(), base.vertex_capacity()) << sr::strategy_name(kind) << " scaled by 2^" << e;
+      ASSERT_EQ(dt.num_finite_tets(), base.num_finite_tets()) << sr::strategy_name(kind) << " scaled by 2^" << e;
+      EXPECT_EQ(r.stats.steiner, r0.stats.steiner);
+      for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+        ASSERT_EQ(dt.in_mesh(v), base.in_mesh(v));
+        if (!dt.in_mesh(v)) continue;
+        for (int k = 0; k < 3; ++k)
+          ASSERT_EQ(dt.point(v)[k], std::ldexp(base.point(v)[k], e))
+              << sr::strategy_name(kind) << " scaled by 2^" << e << ": vertex " << v << " moved (seed " << seed << ")";
+      }
+    }
+  }
+}
+
 TEST(Refiner, GradedClusterInput) {
   std::vector<double> xyz = box_points(50, st::test_seed(8));
   st::Rng rng(99);
