@@ -1975,6 +1975,35 @@ inline std::size_t objective_count(const Problem& p) {
   return p.sites().size() + p.weighted_planes().size();
 }
 
+// Problems far from unit size are solved scaled by a power of two, which is exact and
+// changes no decision, and their answer scaled back. The double-interval filter's
+// polynomials reach degree 8 and more in the lengths: with a bounding ball of radius
+// 2^140 (a domain of size 2^150) they overflowed, every combination went to MPFR (7x
+// slower), and the answers -- exact, but rounded from MPFR instead of from the
+// intervals -- moved by ulps, so the meshes parted from the same input at unit scale;
+// likewise below 2^-100 through underflow. Within 2^-32..2^32 nothing is scaled (the
+// answers there are the same at every scale: Refiner.ScalingByAPowerOfTwo...).
+struct UnitScaled {
+  Problem problem;
+  int k;  // problem = the original scaled by 2^-k
+};
+inline std::optional<UnitScaled> unit_scaled(const Problem& p) {
+  const int b = bounding_ball(p, p.root());
+  if (b < 0) return std::nullopt;
+  const int e = std::ilogb(p.primitives()[static_cast<std::size_t>(b)].s);
+  constexpr int kLimit = 32;
+  if (e >= -kLimit && e <= kLimit) return std::nullopt;
+  std::optional<Problem> q = p.scaled(-e);
+  if (!q) return std::nullopt;
+  return UnitScaled{std::move(*q), e};
+}
+inline SolverResult scaled_back(SolverResult r, int k) {
+  for (double& x : r.point) x = std::ldexp(x, k);
+  r.value_lo = std::ldexp(r.value_lo, k);
+  r.value_hi = std::ldexp(r.value_hi, k);
+  return r;
+}
+
 inline SolverResult trivial(const Problem& problem) {
   SolverResult r;
   r.status = objective_count(problem) == 0 ? SolverResult::Status::Infeasible : SolverResult::Status::Unbounded;

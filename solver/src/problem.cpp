@@ -71,6 +71,32 @@ int Problem::add_weighted_plane(const Vec3& n, double d, double w) {
   planes_.push_back({n, d, w});
   return static_cast<int>(planes_.size()) - 1;
 }
+std::optional<Problem> Problem::scaled(int k) const {
+  bool exact = true;
+  auto scale = [&](double x) {
+    const double y = std::ldexp(x, k);
+    if (!std::isfinite(y) || std::ldexp(y, -k) != x) exact = false;
+    return y;
+  };
+  auto scale3 = [&](const Vec3& v) { return Vec3{scale(v[0]), scale(v[1]), scale(v[2])}; };
+  Problem out = *this;
+  for (Vec3& p : out.sites_) p = scale3(p);
+  for (WeightedPlane& w : out.planes_) w.d = scale(w.d);
+  for (Primitive& q : out.primitives_) {
+    switch (q.kind) {
+      case Primitive::Kind::Ball: q.v = scale3(q.v); break;
+      case Primitive::Kind::Halfspace: break;  // the normal stays
+      case Primitive::Kind::Torus:
+        q.v = scale3(q.v);
+        q.w = scale3(q.w);
+        break;
+    }
+    q.s = scale(q.s);
+  }
+  if (!exact) return std::nullopt;
+  return out;
+}
+
 int Problem::add_ball(const Vec3& centre, double radius) {
   if (!(radius > 0)) throw std::invalid_argument("ball radius must be positive");
   primitives_.push_back({Primitive::Kind::Ball, centre, radius});

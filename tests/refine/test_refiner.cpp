@@ -325,7 +325,10 @@ TEST(Refiner, DegenerateLatticeInput) {
 
 // Nothing in the engine, the strategies or the solver may depend on the units: scaled by
 // a power of two (exact in binary floating point), the same input refines to the same
-// mesh scaled, vertex for vertex. An absolute tolerance anywhere would break this.
+// mesh scaled, vertex for vertex. An absolute tolerance anywhere would break this, and
+// so did the solver's double filter at 2^150 (overflow) and 2^-100 (underflow) before it
+// took such problems to unit size: the snow globe's optimum moved by an ulp and the
+// meshes parted.
 TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
   const std::uint64_t seed = st::test_seed(21);
   const std::vector<double> unit = box_points(static_cast<std::size_t>(st::scaled(40)), seed);
@@ -337,7 +340,7 @@ TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
     sc::Delaunay base;
     base.insert_range(unit);
     const sr::RefineResult r0 = sr::refine(base, params);
-    for (int e : {-60, 60}) {
+    for (int e : {-100, -60, 60, 150}) {
       std::vector<double> xyz = unit;
       for (double& x : xyz) x = std::ldexp(x, e);
       sc::Delaunay dt;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <thread>
 
 #include <snowglobe/core/delaunay.hpp>
@@ -572,6 +573,50 @@ TEST(KktEnumerator, SmallGlobesFarFromTheOriginAgainstExact) {
   EXPECT_LT(widest, 1e-11);
   // Only ties and exact comparisons leave the intervals' answer (a wide one would too).
   EXPECT_LT(rebuilt * 20, optimal);
+}
+
+// Lengths scaled by a power of two change no decision, so every solver answers the same
+// point and value scaled, bit for bit, at any scale the doubles hold -- also far outside
+// the range where the double filter works unscaled (its polynomials overflowed with a
+// bounding ball of radius 2^140 and underflowed below 2^-100, the answers then moving by
+// ulps, before the solvers took such problems to unit size).
+TEST(KktEnumerator, AnswersScaleWithPowersOfTwo) {
+  st::Rng rng(st::test_seed(4230));
+  const long instances = st::scaled(60);
+  int optimal = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Vec3 c;
+    double R;
+    const ss::Problem unit = random_instance(rng, k, 5 + static_cast<int>(k % 3), c, R, 2);
+    const ss::SolverResult base_bb = ss::solve_branch_and_bound(unit), base_brute = ss::solve_brute_force(unit);
+    optimal += base_bb.status == Status::Optimal;
+    for (int e : {-300, -150, -40, 40, 150, 300}) {
+      const std::optional<ss::Problem> p = unit.scaled(e);
+      ASSERT_TRUE(p) << "instance " << k << " scaled by 2^" << e;
+      ASSERT_EQ(p->sites().size(), unit.sites().size());
+      EXPECT_EQ(p->sites()[0][1], std::ldexp(unit.sites()[0][1], e));
+      for (const bool brute : {false, true}) {
+        const ss::SolverResult& base = brute ? base_brute : base_bb;
+        const ss::SolverResult r = brute ? ss::solve_brute_force(*p) : ss::solve_branch_and_bound(*p);
+        const char* what = brute ? "brute force" : "branch and bound";
+        ASSERT_EQ(r.status, base.status) << what << ", instance " << k << " scaled by 2^" << e;
+        if (r.status != Status::Optimal) continue;
+        EXPECT_EQ(r.tie, base.tie) << what << ", instance " << k << " scaled by 2^" << e;
+        EXPECT_EQ(r.value_lo, std::ldexp(base.value_lo, e)) << what << ", instance " << k << " scaled by 2^" << e;
+        EXPECT_EQ(r.value_hi, std::ldexp(base.value_hi, e)) << what << ", instance " << k << " scaled by 2^" << e;
+        for (std::size_t i = 0; i < 3; ++i)
+          ASSERT_EQ(r.point[i], std::ldexp(base.point[i], e)) << what << ", instance " << k << " scaled by 2^" << e;
+      }
+    }
+  }
+  EXPECT_GT(optimal, instances / 2);
+  // Past the double range a scaled problem is refused, not rounded.
+  ss::Problem p;
+  p.add_site({0.1, 0, 0});
+  p.set_feasible_region(p.inside(p.add_ball({0, 0, 0}, 1)));
+  EXPECT_FALSE(p.scaled(1100));
+  EXPECT_FALSE(p.scaled(-1060));  // 0.1 * 2^-1060 loses bits as a subnormal
+  EXPECT_TRUE(p.scaled(1000));
 }
 
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {

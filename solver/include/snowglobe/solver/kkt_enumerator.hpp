@@ -111,6 +111,10 @@ struct SolverResult {
   SolverStats stats;
 };
 
+// Scale: the three solvers answer the same problem scaled by 2^k (Problem::scaled) with
+// the same point and value scaled, bit for bit; a problem whose bounding ball's radius
+// is outside 2^-32..2^32 is solved at unit size (scaled exactly) for that reason.
+
 // Tries every combination of <= 4 active functions and surfaces. Exact; O(C(n + m, 4))
 // candidates for n sites and m primitives. Active sets with a torus surface are solved
 // by interval Newton in the bounding ball's box; when one stays undecided, the answer

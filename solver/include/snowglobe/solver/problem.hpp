@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -131,6 +132,12 @@ class Problem {
   // an incomplete list makes the pruned answer unreliable.
   void add_delaunay_simplex(std::vector<int> sites) { simplices_.push_back(std::move(sites)); }
   const std::vector<std::vector<int>>& delaunay_simplices() const noexcept { return simplices_; }
+
+  // The same problem with every length multiplied by 2^k: sites, ball centres and radii,
+  // halfspace and plane offsets, torus ends and radius (normals and weights stay, so F
+  // scales by 2^k too). Nothing when that is not exact (a value would overflow, or lose
+  // bits as a subnormal). O(size of the problem).
+  std::optional<Problem> scaled(int k) const;
 
   const std::vector<Vec3>& sites() const noexcept { return sites_; }
   struct WeightedPlane {
