@@ -272,6 +272,9 @@ int run_mesh(const std::vector<std::string>& args) {
   rf::RefineResult r;
   try {
     r = rf::refine(dt, params, log_path.empty() ? nullptr : &log);
+  } catch (const core::DegenerateInputError& e) {
+    // The input's fault, not the options': name the file, without the usage.
+    throw std::runtime_error(input + ": " + e.what());
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }

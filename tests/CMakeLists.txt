@@ -78,6 +78,12 @@ add_test(NAME cli.mesh_bad_output_directory COMMAND snowglobe_cli mesh ${PROJECT
 set_tests_properties(cli.mesh_bad_output_directory PROPERTIES
   PASS_REGULAR_EXPRESSION "error: -o /nonexistent/dir/mesh: directory '/nonexistent/dir' does not exist"
   FAIL_REGULAR_EXPRESSION "steiner" LABELS cli)
+# A hull flat within the coplanarity tolerance is an input error (exit 1, no usage), not
+# an empty mesh that meets every bound.
+add_test(NAME cli.mesh_flat_hull COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/flat_slab.xyz)
+set_tests_properties(cli.mesh_flat_hull PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*flat_slab.xyz: refine: the convex hull is flat within the coplanarity tolerance 1e-08"
+  FAIL_REGULAR_EXPRESSION "usage:|bounds" LABELS cli)
 add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
 set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
 # A repeated input point is merged, and the summary names its line and the line it repeats.

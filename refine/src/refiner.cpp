@@ -173,6 +173,18 @@ class Engine {
     std::vector<TetId> all;
     m_.for_each_finite_tet([&](TetId t) { all.push_back(t); });
     examine(all);
+    // A hull flat within the coplanarity tolerance is one facet (or a few) with every tet
+    // on it: no domain is left to refine, and the empty mesh would meet every bound.
+    if (!all.empty() && std::none_of(all.begin(), all.end(), [&](TetId t) { return domain_tet(t); })) {
+      m_.set_debug_checks(false);
+      char tol[32];
+      std::snprintf(tol, sizeof tol, "%g", p_.coplanar_tolerance);
+      throw core::DegenerateInputError("refine: the convex hull is flat within the coplanarity tolerance " + std::string(tol) +
+                                       " (relative to the bounding-box diagonal): its triangles form " +
+                                       std::to_string(domain_.num_facets()) + " facet" + (domain_.num_facets() == 1 ? "" : "s") +
+                                       " and all " + std::to_string(all.size()) +
+                                       " tets lie on one; a smaller coplanarity tolerance keeps the thin hull's facets apart");
+    }
     // Subsegments through input points that were put on the boundary (a hair inside the
     // hull) need not be edges of the mesh yet: missing ones are split like any other.
     if (domain_.num_near_vertices() > 0)

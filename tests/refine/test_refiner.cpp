@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <string>
 #include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
@@ -359,6 +360,31 @@ TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
       }
     }
   }
+}
+
+// A 1 x 1 x 1e-9 slab is flat within the default coplanarity tolerance: one facet, every
+// tet on it. Refining it is an error (the mesh untouched), not an empty domain that meets
+// every bound; with a tolerance below its thickness it is a domain again.
+TEST(Refiner, HullFlatWithinTheToleranceIsAnError) {
+  std::vector<double> xyz = box_points(0, 1, 1, 1, 1e-9);
+  xyz.insert(xyz.end(), {0.25, 0.5, 5e-10, 0.75, 0.25, 2e-10, 0.5, 0.75, 7e-10});
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  const std::size_t tets = dt.num_finite_tets();
+  sr::RefineParams params;
+  try {
+    sr::refine(dt, params);
+    FAIL() << "a flat hull was refined";
+  } catch (const sc::DegenerateInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("flat within the coplanarity tolerance 1e-08"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(dt.num_finite_tets(), tets);
+  EXPECT_EQ(dt.num_vertices(), 11u);
+  params.coplanar_tolerance = 1e-12;
+  params.max_steiner = 50;  // a domain again (refining it to rho 1.4 would take millions)
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_EQ(r.stats.facets, 6u);
+  EXPECT_TRUE(r.budget_exhausted);
 }
 
 TEST(Refiner, GradedClusterInput) {

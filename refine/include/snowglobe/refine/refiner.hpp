@@ -206,7 +206,9 @@ using EventLog = std::vector<InsertionEvent>;
 // theirs. Deterministic for fixed parameters (ties in the queue are broken by vertex
 // ids, Li–Teng draws from params.seed). Throws std::invalid_argument for bad parameters
 // (rho_bar <= sqrt(6)/4, which no tet meets; negative sigma_bar or max_volume; gamma
-// outside [0, 1]; delta outside (0, 1]) and DegenerateInputError when the mesh is not 3D.
+// outside [0, 1]; delta outside (0, 1]) and DegenerateInputError, the mesh unchanged,
+// when it is not 3D or its hull is flat within params.coplanar_tolerance (every tet lies
+// on one facet: no domain).
 // Small input angles: an input vertex where two hull segments meet at less than 90
 // degrees (most vertices of the hull of a smooth surface sample) gets a protecting ball
 // (radius: the largest power of two at most 0.4 times its distance to the nearest other
