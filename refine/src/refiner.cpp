@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <numbers>
 #include <set>
 #include <stdexcept>
+#include <string>
 #include <unordered_set>
 
 #include <snowglobe/predicates/orient.hpp>
