@@ -1,5 +1,8 @@
 // The snowglobe command-line tool: parse, call the library, report. Every failure is a
 // message naming the offending file, line or vertex, and a non-zero exit status.
+#include <charconv>
+#include <limits>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -220,6 +223,24 @@ double parse_number(const std::string& option, const std::string& text) {
   return x;
 }
 
+// A count or a seed: a whole number >= 0, written as an integer or as a number that is
+// one (1e6). A negative or huge double converted to an integer type is undefined
+// behaviour, so those never reach the cast. A count past what size_t holds is no limit
+// at all; a seed past 2^64 - 1 is refused.
+std::uint64_t parse_whole(const std::string& option, const std::string& text, bool clamp) {
+  const auto refuse = [&] {
+    return UsageError(option + " needs a whole number >= 0" + (clamp ? "" : " below 2^64") + ", not '" + text + "'");
+  };
+  std::uint64_t n = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (ec == std::errc() && ptr == text.data() + text.size()) return n;
+  const double x = parse_number(option, text);
+  if (!(x >= 0) || x != std::floor(x)) throw refuse();
+  if (x < 0x1p64) return static_cast<std::uint64_t>(x);
+  if (!clamp) throw refuse();
+  return std::numeric_limits<std::uint64_t>::max();
+}
+
 int run_mesh(const std::vector<std::string>& args) {
   namespace rf = snowglobe::refine;
   std::string input, output, log_path;
@@ -246,11 +267,9 @@ int run_mesh(const std::vector<std::string>& args) {
     else if (a == "--delta") params.delta = parse_number(a, value());
     else if (a == "--max-volume") params.max_volume = parse_number(a, value());
     else if (a == "--coplanar-tolerance") params.coplanar_tolerance = parse_number(a, value());
-    else if (a == "--max-steiner") {
-      const double n = parse_number(a, value());
-      if (!(n >= 0)) throw UsageError("--max-steiner needs a count >= 0");
-      params.max_steiner = static_cast<std::size_t>(n);
-    } else if (a == "--seed") params.seed = static_cast<std::uint64_t>(parse_number(a, value()));
+    else if (a == "--max-steiner")
+      params.max_steiner = static_cast<std::size_t>(std::min<std::uint64_t>(parse_whole(a, value(), true), SIZE_MAX));
+    else if (a == "--seed") params.seed = parse_whole(a, value(), false);
     else if (a == "--no-torus") params.torus_fallback = false;
     else if (a == "--log") log_path = value();
     else if (a == "--check") check = true;

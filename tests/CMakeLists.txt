@@ -84,6 +84,13 @@ add_test(NAME cli.mesh_flat_hull COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOUR
 set_tests_properties(cli.mesh_flat_hull PROPERTIES
   PASS_REGULAR_EXPRESSION "error: .*flat_slab.xyz: refine: the convex hull is flat within the coplanarity tolerance 1e-08"
   FAIL_REGULAR_EXPRESSION "usage:|bounds" LABELS cli)
+# Counts and seeds are whole numbers: a negative or huge one was cast from a double
+# (undefined behaviour; --max-steiner 1e30 became a budget of 0).
+add_test(NAME cli.mesh_bad_seed COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --seed -1)
+set_tests_properties(cli.mesh_bad_seed PROPERTIES PASS_REGULAR_EXPRESSION "--seed needs a whole number >= 0 below 2\\^64, not '-1'"
+                     FAIL_REGULAR_EXPRESSION "steiner     [0-9]" LABELS cli)
+add_test(NAME cli.mesh_huge_budget COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --rho 2 --max-steiner 1e30)
+set_tests_properties(cli.mesh_huge_budget PROPERTIES PASS_REGULAR_EXPRESSION "bounds      met" LABELS cli)
 add_test(NAME cli.mesh_bad_strategy COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy bogus)
 set_tests_properties(cli.mesh_bad_strategy PROPERTIES WILL_FAIL TRUE LABELS cli)
 # A repeated input point is merged, and the summary names its line and the line it repeats.
