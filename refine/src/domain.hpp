@@ -236,6 +236,7 @@ class Domain {
   // rounded input shows as a tiny angle.
   double fold_sine() const { return fold_sine_; }
   double fold_distance() const { return diagonal_ > 0 ? fold_distance_ / diagonal_ : 0.0; }
+  double diagonal() const { return diagonal_; }  // of the input's bounding box
 
  private:
   using Plane = std::array<std::array<double, 3>, 3>;

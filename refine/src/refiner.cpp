@@ -169,6 +169,15 @@ class Engine {
     stats_.points_put_on_facets = domain_.num_near_vertices();
     stats_.fold_sine = domain_.fold_sine();
     stats_.fold_distance = domain_.fold_distance();
+    {
+      double shortest = kInf;
+      m_.for_each_finite_edge([&](VertexId a, VertexId b) {
+        const double *pa = m_.point(a), *pb = m_.point(b);
+        shortest = std::min(shortest, std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]));
+      });
+      size_floor_ = std::min(std::ldexp(domain_.diagonal(), -40), std::ldexp(shortest, -10));
+      stats_.size_floor = size_floor_;
+    }
     gen_.assign(m_.tet_capacity(), 0);
     balls_.assign(m_.tet_capacity(), kNotCached);
     flat_.assign(m_.tet_capacity(), 0);
@@ -266,6 +275,10 @@ class Engine {
     balls_[t] = {q.centre[0], q.centre[1], q.centre[2], q.has_centre ? q.R : -1.0};
     bool sliver;
     if (!poor(q, p, sliver)) return;
+    if (q.shortest < size_floor_) {  // (RefineStats::size_floor)
+      ++stats_.below_size_floor;
+      return;
+    }
     Entry e{q.shortest, {v[0], v[1], v[2], v[3]}, t, gen_[t]};
     std::sort(e.ids.begin(), e.ids.end());
     queue_.push(e);
@@ -741,6 +754,7 @@ class Engine {
   bool cavity_valid_ = false;
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
+  double size_floor_ = 0;
   const double min_dihedral_ = p_.min_dihedral_deg * (std::numbers::pi / 180.0);
   const double cos_min_dihedral_ = std::cos(min_dihedral_), sin_min_dihedral_ = std::sin(min_dihedral_);
 };

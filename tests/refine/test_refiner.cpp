@@ -387,6 +387,30 @@ TEST(Refiner, HullFlatWithinTheToleranceIsAnError) {
   EXPECT_TRUE(r.budget_exhausted);
 }
 
+// A dihedral bound of 25 degrees is one no placement meets here: each insertion leaves
+// a tet with a shorter edge, and refinement cascades toward the rounding scale (1e-16
+// after 6,600 insertions on the README example, each step then in exact arithmetic).
+// Poor tets below the size floor are left, so the cascade stops there: no processed tet
+// is shorter than the floor, and the run ends on its budget in well under a second.
+TEST(Refiner, SizeFloorStopsACascade) {
+  const std::uint64_t seed = st::test_seed(31);
+  sc::Delaunay dt;
+  dt.insert_range(box_points(300, seed));
+  sr::RefineParams params;
+  params.min_dihedral_deg = 25;
+  params.max_steiner = 5000;
+  sr::EventLog log;
+  const sr::RefineResult r = sr::refine(dt, params, &log);
+  EXPECT_GT(r.stats.size_floor, 0);
+  EXPECT_LE(r.stats.size_floor, std::ldexp(std::sqrt(3.0), -40) * (1 + 1e-12));
+  EXPECT_GT(r.stats.below_size_floor, 0u) << "no cascade reached the floor (seed " << seed << ")";
+  for (const sr::InsertionEvent& e : log)
+    if (e.branch != sr::Branch::SegmentSplit && e.branch != sr::Branch::FacetSplit) {
+      ASSERT_GE(e.key, r.stats.size_floor) << "a tet below the size floor was refined (seed " << seed << ")";
+    }
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+}
+
 TEST(Refiner, GradedClusterInput) {
   std::vector<double> xyz = box_points(50, st::test_seed(8));
   st::Rng rng(99);

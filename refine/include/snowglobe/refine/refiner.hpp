@@ -161,6 +161,13 @@ struct RefineStats {
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
+  // The size floor: min(2^-40 of the bounding-box diagonal, 2^-10 of the input's shortest
+  // edge). Poor tets with a shorter shortest edge are left as they are (counted as they
+  // are created): a bound no placement can meet -- a dihedral bound of 25 degrees on the
+  // cube with 1,000 points -- otherwise drives refinement down a cascade of ever shorter
+  // edges (1e-16 after 6,600 insertions) into exact arithmetic at every step.
+  double size_floor = 0;
+  std::uint64_t below_size_floor = 0;
   // Acute input vertices (two input segments at less than 90 degrees) and the Steiner
   // points refused inside their protecting balls (refine()'s contract).
   std::uint64_t protected_vertices = 0, protected_refusals = 0;
@@ -217,6 +224,9 @@ using EventLog = std::vector<InsertionEvent>;
 // vertex next to such a ball (within about 1.5 radii), which are left as they are
 // (RefineStats::protected_vertices, protected_refusals). Inputs without small angles
 // (a box) are refined exactly as without the rule.
+// Poor tets whose shortest edge is below RefineStats::size_floor are left as they are
+// (RefineStats::below_size_floor): the bounds are then not met there, and the final
+// quality says so. No benchmark input or bundled surface comes near the floor.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
