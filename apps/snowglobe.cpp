@@ -340,8 +340,8 @@ int run_mesh(const std::vector<std::string>& args) {
               static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
   if (st.below_size_floor)
     std::printf("size floor  %llu poor tets met with a shortest edge below %.3g (2^-40 of the bounding-box diagonal or "
-                "2^-10 of the shortest input edge) left as they are: bounds no placement meets drive refinement down a "
-                "cascade of ever shorter edges\n",
+                "2^-10 of the shortest input edge, at least 256 ulps of the coordinates) left as they are: bounds no "
+                "placement meets drive refinement down a cascade of ever shorter edges\n",
                 static_cast<unsigned long long>(st.below_size_floor), st.size_floor);
   if (st.protected_vertices)
     std::printf("small angles %llu acute input vertices protected, %llu Steiner points refused inside their balls "

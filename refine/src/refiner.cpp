@@ -170,12 +170,17 @@ class Engine {
     stats_.fold_sine = domain_.fold_sine();
     stats_.fold_distance = domain_.fold_distance();
     {
-      double shortest = kInf;
+      // (RefineStats::size_floor.) The last term is the coordinates' precision: 256 ulps
+      // of the largest magnitude, where a domain far from the origin (a unit cube at
+      // 2^30, whose ulp is 2^-22) reaches its rounding scale long before 2^-40 of its
+      // diagonal.
+      double shortest = kInf, largest = 0;
       m_.for_each_finite_edge([&](VertexId a, VertexId b) {
         const double *pa = m_.point(a), *pb = m_.point(b);
         shortest = std::min(shortest, std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]));
+        for (int k = 0; k < 3; ++k) largest = std::max({largest, std::fabs(pa[k]), std::fabs(pb[k])});
       });
-      size_floor_ = std::min(std::ldexp(domain_.diagonal(), -40), std::ldexp(shortest, -10));
+      size_floor_ = std::max(std::min(std::ldexp(domain_.diagonal(), -40), std::ldexp(shortest, -10)), std::ldexp(largest, -44));
       stats_.size_floor = size_floor_;
     }
     gen_.assign(m_.tet_capacity(), 0);

@@ -409,6 +409,15 @@ TEST(Refiner, SizeFloorStopsACascade) {
       ASSERT_GE(e.key, r.stats.size_floor) << "a tet below the size floor was refined (seed " << seed << ")";
     }
   EXPECT_TRUE(sc::check_validity(dt).valid());
+  // Far from the origin the coordinates' precision sets the floor: 256 ulps of the
+  // largest magnitude (a unit cube at 2^30, ulp 2^-22, gets 2^-14).
+  std::vector<double> far = box_points(30, seed);
+  for (double& x : far) x += 0x1p30;
+  sc::Delaunay off;
+  off.insert_range(far);
+  sr::RefineParams once;
+  once.max_steiner = 1;
+  EXPECT_EQ(sr::refine(off, once).stats.size_floor, 0x1p-14 * (1 + 0x1p-30));
 }
 
 TEST(Refiner, GradedClusterInput) {

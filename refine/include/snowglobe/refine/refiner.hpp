@@ -162,8 +162,9 @@ struct RefineStats {
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
   // The size floor: min(2^-40 of the bounding-box diagonal, 2^-10 of the input's shortest
-  // edge). Poor tets with a shorter shortest edge are left as they are (counted as they
-  // are created): a bound no placement can meet -- a dihedral bound of 25 degrees on the
+  // edge), or 2^-44 of the largest coordinate magnitude (256 ulps) when that is more.
+  // Poor tets with a shorter shortest edge are left as they are (counted as they are
+  // created): a bound no placement can meet -- a dihedral bound of 25 degrees on the
   // cube with 1,000 points -- otherwise drives refinement down a cascade of ever shorter
   // edges (1e-16 after 6,600 insertions) into exact arithmetic at every step.
   double size_floor = 0;
