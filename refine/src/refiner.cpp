@@ -178,8 +178,10 @@ class Engine {
       m_.for_each_finite_edge([&](VertexId a, VertexId b) {
         const double *pa = m_.point(a), *pb = m_.point(b);
         shortest = std::min(shortest, std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]));
-        for (int k = 0; k < 3; ++k) largest = std::max({largest, std::fabs(pa[k]), std::fabs(pb[k])});
       });
+      for (VertexId v = 0; v < m_.vertex_capacity(); ++v)
+        if (m_.in_mesh(v))
+          for (int k = 0; k < 3; ++k) largest = std::max(largest, std::fabs(m_.point(v)[k]));
       size_floor_ = std::max(std::min(std::ldexp(domain_.diagonal(), -40), std::ldexp(shortest, -10)), std::ldexp(largest, -44));
       stats_.size_floor = size_floor_;
     }
