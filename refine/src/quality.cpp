@@ -100,7 +100,7 @@ TetQuality tet_quality(const double* a, const double* b, const double* c, const 
   double centre[3];
   q.circumradius = circumcenter(a, b, c, d, centre) ? norm(sub(centre, a)) : inf;
   q.rho = q.shortest_edge > 0 ? q.circumradius / q.shortest_edge : inf;
-  q.sigma = q.shortest_edge > 0 ? std::fabs(q.volume) / (q.shortest_edge * l2[emin]) : 0.0;
+  q.sigma = volume_edge_ratio(q.volume, l2[emin]);
   q.sigma_normalized = q.sigma / kRegularSigma;
 
   // atan2 is accurate near 0 and pi, where acos is not.

@@ -89,7 +89,7 @@ void validate(const RefineParams& p) {
 
 // What the queue needs of a tet, cheaply (no angles).
 struct Measure {
-  double shortest = 0, R = kInf, volume = 0;
+  double shortest = 0, shortest2 = 0, R = kInf, volume = 0;
   P3 centre{};
   bool has_centre = false;  // else R is +inf
 };
@@ -100,6 +100,7 @@ Measure measure(const double* p[4]) {
     const double dx = p[e[0]][0] - p[e[1]][0], dy = p[e[0]][1] - p[e[1]][1], dz = p[e[0]][2] - p[e[1]][2];
     l2 = std::min(l2, dx * dx + dy * dy + dz * dz);
   }
+  m.shortest2 = l2;
   m.shortest = std::sqrt(l2);
   if (circumcenter(p[0], p[1], p[2], p[3], m.centre.data())) {
     m.has_centre = true;
@@ -262,8 +263,7 @@ class Engine {
     if (rho >= p_.rho_bar) return true;
     if (p_.max_volume > 0 && q.volume > p_.max_volume) return true;
     if (p_.size_field && q.R > p_.size_field(q.centre.data())) return true;
-    if (s_.removes_slivers() && p_.sigma_bar > 0 &&
-        q.volume / (q.shortest * q.shortest * q.shortest) < p_.sigma_bar) {
+    if (s_.removes_slivers() && p_.sigma_bar > 0 && volume_edge_ratio(q.volume, q.shortest2) < p_.sigma_bar) {
       sliver = true;
       return true;
     }

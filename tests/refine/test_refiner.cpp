@@ -420,6 +420,46 @@ TEST(Refiner, SizeFloorStopsACascade) {
   EXPECT_EQ(sr::refine(off, once).stats.size_floor, 0x1p-14 * (1 + 0x1p-30));
 }
 
+// The queue's sliver test and the reported quality read sigma the same way, to the bit:
+// snow-globe placements land on forbidden regions' boundaries, so tets with sigma within
+// rounding of sigma_bar are common (a 212,000-vertex mesh kept one the report then called
+// a sliver, when the queue took V / l^3 and the report |V| / (l l^2)). One tet is the
+// whole domain here; sigma_bar is its own reported sigma, then the next double up.
+TEST(Refiner, SliverTestAgreesWithTheReportToTheBit) {
+  const std::uint64_t seed = st::test_seed(37);
+  st::Rng rng(seed);
+  const double regular[4][3] = {{0, 0, 0}, {1, 0, 0}, {0.5, 0.866, 0}, {0.5, 0.289, 0.816}};
+  int tried = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    std::vector<double> xyz;
+    for (const auto& p : regular)
+      for (double x : p) xyz.push_back(x + rng.uniform(-0.15, 0.15));
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sc::TetId tet = 0;
+    dt.for_each_finite_tet([&](sc::TetId t) { tet = t; });
+    const sc::VertexId* v = dt.vertices(tet);
+    const double sigma = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).sigma;
+    sr::RefineParams params;
+    params.rho_bar = 1e3;
+    params.max_steiner = 1;
+    auto processed = [&](double sigma_bar) {
+      params.sigma_bar = sigma_bar;
+      sc::Delaunay copy = dt;
+      return sr::refine(copy, params).stats.tets_processed;
+    };
+    // (An obtuse tet's vertex encroaches the facet it faces: that split comes first.)
+    sc::Delaunay copy = dt;
+    if (sr::refine(copy, params).stats.steiner > 0) continue;
+    ++tried;
+    ASSERT_EQ(processed(sigma), 0u) << "the queue took a tet of sigma sigma_bar for a sliver (trial " << trial
+                                    << ", seed " << seed << ")";
+    ASSERT_EQ(processed(std::nextafter(sigma, 1.0)), 1u) << "the queue kept a tet the report calls a sliver (trial "
+                                                         << trial << ", seed " << seed << ")";
+  }
+  EXPECT_GE(tried, 30);
+}
+
 TEST(Refiner, GradedClusterInput) {
   std::vector<double> xyz = box_points(50, st::test_seed(8));
   st::Rng rng(99);

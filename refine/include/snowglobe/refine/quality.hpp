@@ -7,6 +7,7 @@
 // circumradius and radius-edge ratio, never NaN.
 
 #include <array>
+#include <cmath>
 
 namespace snowglobe::refine {
 
@@ -26,6 +27,16 @@ struct TetQuality {
   double min_dihedral = 0, max_dihedral = 0;
   int shortest_edge_index = 0;  // index into kTetEdges
 };
+
+// The volume-edge ratio |V| / l^3 from the signed volume and the squared shortest edge,
+// evaluated this one way wherever it is compared: the queue's sliver test and the
+// reported quality must agree to the bit, since snow-globe placements land on forbidden
+// regions' boundaries and so make many tets with sigma within rounding of sigma_bar
+// (evaluated as V / l^3 the queue kept a tet of a 212,000-vertex mesh that the report
+// then counted as a sliver). 0 when l2 is 0. O(1).
+inline double volume_edge_ratio(double volume, double shortest_edge2) {
+  return shortest_edge2 > 0 ? std::fabs(volume) / (std::sqrt(shortest_edge2) * shortest_edge2) : 0.0;
+}
 
 // The six edges of a tet as vertex-slot pairs, in the order of TetQuality::dihedral.
 inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
