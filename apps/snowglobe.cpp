@@ -366,12 +366,14 @@ int run_mesh(const std::vector<std::string>& args) {
   // Circumcentre-like strategies do not remove slivers: their bounds are rho_bar's.
   const bool removes_slivers = params.strategy != rf::StrategyKind::Circumcenter && params.strategy != rf::StrategyKind::OffCenter;
   const bool met = q.poor_rho == 0 && (!removes_slivers || (q.slivers == 0 && q.small_dihedral == 0));
-  std::printf("bounds      %s: %zu tets with rho >= %g, %zu with sigma < %g",
-              r.budget_exhausted ? "budget exhausted" : (met ? "met" : "NOT met"), q.poor_rho,
-              params.rho_bar, q.slivers, params.sigma_bar);
+  std::printf("bounds      %s: %zu tets with rho >= %g", r.budget_exhausted ? "budget exhausted" : (met ? "met" : "NOT met"),
+              q.poor_rho, params.rho_bar);
+  // (A circumcentre strategy's "met" says nothing of slivers: say so beside their count.)
+  if (!removes_slivers) std::printf(" (%s does not remove slivers:", rf::strategy_name(params.strategy));
+  std::printf(removes_slivers ? ", %zu with sigma < %g" : " %zu with sigma < %g", q.slivers, params.sigma_bar);
   if (params.min_dihedral_deg > 0)
     std::printf(", %zu with a dihedral angle < %g deg", q.small_dihedral, params.min_dihedral_deg);
-  std::printf("\n");
+  std::printf(removes_slivers ? "\n" : ")\n");
   std::printf("dihedrals  ");
   for (std::size_t b = 0; b < q.dihedral_deg.counts.size(); ++b)
     if (q.dihedral_deg.counts[b]) std::printf(" [%zu,%zu):%llu", 5 * b, 5 * b + 5, static_cast<unsigned long long>(q.dihedral_deg.counts[b]));

@@ -60,6 +60,10 @@ add_test(NAME cli.mesh_log COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/exam
   --log ${CMAKE_CURRENT_BINARY_DIR}/cli_mesh_log.csv -o ${CMAKE_CURRENT_BINARY_DIR}/cli_mesh)
 set_tests_properties(cli.mesh_log PROPERTIES
   PASS_REGULAR_EXPRESSION "wrote       .*cli_mesh_log.csv \\([0-9]+ events\\)\nwrote       .*cli_mesh.node, .*cli_mesh.ele, .*cli_mesh.face" LABELS cli)
+# "met" for a circumcentre strategy bounds rho only: the line says so beside the slivers.
+add_test(NAME cli.mesh_circumcenter_slivers COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy circumcenter)
+set_tests_properties(cli.mesh_circumcenter_slivers PROPERTIES
+  PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4 \\(circumcenter does not remove slivers: [1-9][0-9]* with sigma < 0.02\\)" LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
