@@ -64,6 +64,9 @@ set_tests_properties(cli.mesh_log PROPERTIES
 add_test(NAME cli.mesh_circumcenter_slivers COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --strategy circumcenter)
 set_tests_properties(cli.mesh_circumcenter_slivers PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4 \\(circumcenter does not remove slivers: [1-9][0-9]* with sigma < 0.02\\)" LABELS cli)
+add_test(NAME cli.mesh_close_picking_region COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --gamma 0.1 --delta 1)
+set_tests_properties(cli.mesh_close_picking_region PROPERTIES
+  PASS_REGULAR_EXPRESSION "gamma 0.1 and delta 1 keep the picking region's points only 0.1 times the shortest edge" LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)

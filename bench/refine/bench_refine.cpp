@@ -37,6 +37,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -292,9 +293,7 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
   return failures;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
   const sr::RefineParams defaults;
   double rho = 1.4, sigma = 0.02, angle = 10, gamma = defaults.gamma, delta = defaults.delta;
@@ -441,4 +440,17 @@ int main(int argc, char** argv) {
     }
   }
   return failures ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Parameters refine() refuses (a picking region that lets points come closer than the
+  // shortest edge, say) are the command line's fault: say which, no abort.
+  try {
+    return run(argc, argv);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "bench_refine: %s\n", e.what());
+    return 2;
+  }
 }

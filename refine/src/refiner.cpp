@@ -81,6 +81,21 @@ void validate(const RefineParams& p) {
   if (!(p.sigma_bar >= 0)) bad("sigma_bar must be >= 0");
   if (!(p.gamma >= 0 && p.gamma <= 1)) bad("gamma must be in [0, 1]");
   if (!(p.delta > 0 && p.delta <= 1)) bad("delta must be in (0, 1]");
+  // The picking region's points are at least max(gamma l, (1 - delta) R) >= max(gamma,
+  // (1 - delta) rho_bar) l from every vertex; below l new edges may be shorter than the
+  // shortest one and the packing argument for termination is gone. Measured on the README
+  // example: gamma 0.1 (or 0) with delta 1, and gamma 0 with delta 0.9, did not end in
+  // 60 s (the radius-edge ratio of the worst tet grew into the thousands); gamma 0.75
+  // with delta 1 ended, with 11% more vertices than the defaults.
+  const double spacing = std::max(p.gamma, (1 - p.delta) * p.rho_bar);
+  if (!(spacing >= 1 - 1e-12)) {
+    char why[256];
+    std::snprintf(why, sizeof why,
+                  "gamma %g and delta %g keep the picking region's points only %.3g times the shortest edge from the "
+                  "vertices at rho_bar %g; termination needs gamma = 1 or delta <= 1 - 1/rho_bar = %.4g",
+                  p.gamma, p.delta, spacing, p.rho_bar, 1 - 1 / p.rho_bar);
+    bad(why);
+  }
   if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
   if (!(p.coplanar_tolerance >= 0 && p.coplanar_tolerance < 1)) bad("coplanar_tolerance must be in [0, 1)");
   if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))

@@ -606,6 +606,18 @@ TEST(Refiner, RejectsBadParameters) {
   EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 1.5; })), std::invalid_argument);
   EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.delta = 0; })), std::invalid_argument);
   EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.delta = 1.5; })), std::invalid_argument);
+  // A picking region whose points may come closer than the shortest edge (gamma < 1 and
+  // delta > 1 - 1/rho_bar): gamma 0.1 with delta 1 refined the README example for
+  // minutes, its worst radius-edge ratio growing into the thousands.
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 0.1, p.delta = 1; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 0.99, p.delta = 0.3; })), std::invalid_argument);
+  EXPECT_THROW(sr::refine(dt, with([](auto& p) { p.gamma = 0, p.rho_bar = 1.2; })), std::invalid_argument);
+  for (auto f : {+[](sr::RefineParams& p) { p.gamma = 0, p.rho_bar = 1.25; },  // (1 - 0.2) 1.25 = 1
+                 +[](sr::RefineParams& p) { p.gamma = 0.5, p.delta = 2.0 / 7; },
+                 +[](sr::RefineParams& p) { p.delta = 1; }}) {
+    sc::Delaunay copy = dt;
+    EXPECT_NO_THROW(sr::refine(copy, with(f)));
+  }
   EXPECT_THROW(sr::parse_strategy("bogus"), std::invalid_argument);
   sc::Delaunay empty;
   EXPECT_THROW(sr::refine(empty, sr::RefineParams{}), sc::DegenerateInputError);

@@ -63,8 +63,12 @@ struct RefineParams {
   // 0: off. The forbidden regions stay those of sigma_bar.
   double min_dihedral_deg = 0;
   // Picking region: the ball at the circumcentre of radius min(R - gamma*l, delta*R);
-  // every point of it is at least gamma*l from every vertex. gamma in [0, 1] (0: Li and
-  // Teng's delta*R alone), delta in (0, 1] (1: the paper's R - gamma*l alone). The cap
+  // every point of it is at least max(gamma*l, (1 - delta)*R) from every vertex. gamma
+  // in [0, 1] (0: Li and Teng's delta*R alone), delta in (0, 1] (1: the paper's R -
+  // gamma*l alone). In a tet poor by its radius-edge ratio (R >= rho_bar l) that distance
+  // must be at least l, so that no new edge is shorter than the shortest one (termination
+  // by packing): gamma = 1 or delta <= 1 - 1/rho_bar (with delta = 0.2, any gamma for
+  // rho_bar >= 1.25). The cap
   // delta = 0.2 was chosen by measurement (2026-12-17, README example and the three
   // bench_refine inputs, snow globe): against delta = 1 it has 2% fewer vertices on the
   // cube and graded inputs and 0.3% more on the box at rho_bar 1.4, 7% fewer at 1.2, the
@@ -214,7 +218,8 @@ using EventLog = std::vector<InsertionEvent>;
 // theirs. Deterministic for fixed parameters (ties in the queue are broken by vertex
 // ids, Li–Teng draws from params.seed). Throws std::invalid_argument for bad parameters
 // (rho_bar <= sqrt(6)/4, which no tet meets; negative sigma_bar or max_volume; gamma
-// outside [0, 1]; delta outside (0, 1]) and DegenerateInputError, the mesh unchanged,
+// outside [0, 1]; delta outside (0, 1]; gamma < 1 with delta > 1 - 1/rho_bar, which lets
+// points come closer than the shortest edge) and DegenerateInputError, the mesh unchanged,
 // when it is not 3D or its hull is flat within params.coplanar_tolerance (every tet lies
 // on one facet: no domain).
 // Small input angles: an input vertex where two hull segments meet at less than 90
