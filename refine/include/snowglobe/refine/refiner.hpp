@@ -68,12 +68,11 @@ struct RefineParams {
   // gamma*l alone). In a tet poor by its radius-edge ratio (R >= rho_bar l) that distance
   // must be at least l, so that no new edge is shorter than the shortest one (termination
   // by packing): gamma = 1 or delta <= 1 - 1/rho_bar (with delta = 0.2, any gamma for
-  // rho_bar >= 1.25). The cap
-  // delta = 0.2 was chosen by measurement (2026-12-17, README example and the three
-  // bench_refine inputs, snow globe): against delta = 1 it has 2% fewer vertices on the
-  // cube and graded inputs and 0.3% more on the box at rho_bar 1.4, 7% fewer at 1.2, the
-  // same at 2.0, and the placement problems shrink (4 forbidden regions on average
-  // instead of 16), so refinement runs 1.3-1.7x faster.
+  // rho_bar >= 1.25). The cap delta = 0.2 was chosen by measurement (2026-12-17, README
+  // example and the three bench_refine inputs, snow globe): against delta = 1 it has 2%
+  // fewer vertices on the cube and graded inputs and 0.3% more on the box at rho_bar 1.4,
+  // 7% fewer at 1.2, the same at 2.0, and the placement problems shrink (4 forbidden
+  // regions on average instead of 16), so refinement runs 1.3-1.7x faster.
   double gamma = 1.0;
   double delta = 0.2;
   double max_volume = 0;  // > 0: tets larger than this are poor
