@@ -424,8 +424,9 @@ TEST(Refiner, SizeFloorStopsACascade) {
 // snow-globe placements land on forbidden regions' boundaries, so tets with sigma within
 // rounding of sigma_bar are common (a 212,000-vertex mesh kept one the report then called
 // a sliver, when the queue took V / l^3 and the report |V| / (l l^2)). One tet is the
-// whole domain here; sigma_bar is its own reported sigma, then the next double up.
-TEST(Refiner, SliverTestAgreesWithTheReportToTheBit) {
+// whole domain here; sigma_bar is its own reported sigma, then the next double up; the
+// same for rho_bar.
+TEST(Refiner, PoorTestsAgreeWithTheReportToTheBit) {
   const std::uint64_t seed = st::test_seed(37);
   st::Rng rng(seed);
   const double regular[4][3] = {{0, 0, 0}, {1, 0, 0}, {0.5, 0.866, 0}, {0.5, 0.289, 0.816}};
@@ -439,7 +440,8 @@ TEST(Refiner, SliverTestAgreesWithTheReportToTheBit) {
     sc::TetId tet = 0;
     dt.for_each_finite_tet([&](sc::TetId t) { tet = t; });
     const sc::VertexId* v = dt.vertices(tet);
-    const double sigma = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3])).sigma;
+    const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    const double sigma = q.sigma;
     sr::RefineParams params;
     params.rho_bar = 1e3;
     params.max_steiner = 1;
@@ -447,6 +449,15 @@ TEST(Refiner, SliverTestAgreesWithTheReportToTheBit) {
       params.sigma_bar = sigma_bar;
       sc::Delaunay copy = dt;
       return sr::refine(copy, params).stats.tets_processed;
+    };
+    // And the radius-edge ratio: poor at rho_bar = its own rho, good just above.
+    auto processed_at_rho = [&](double rho_bar) {
+      sr::RefineParams p = params;
+      p.rho_bar = rho_bar;
+      p.sigma_bar = 0;
+      sc::Delaunay copy = dt;
+      const sr::RefineResult r = sr::refine(copy, p);
+      return std::pair{r.stats.tets_processed, r.quality.poor_rho};
     };
     // (An obtuse tet's vertex encroaches the facet it faces: that split comes first.)
     sc::Delaunay copy = dt;
@@ -456,6 +467,11 @@ TEST(Refiner, SliverTestAgreesWithTheReportToTheBit) {
                                     << ", seed " << seed << ")";
     ASSERT_EQ(processed(std::nextafter(sigma, 1.0)), 1u) << "the queue kept a tet the report calls a sliver (trial "
                                                          << trial << ", seed " << seed << ")";
+    if (q.rho > 0.62) {  // (rho_bar must exceed sqrt(6)/4)
+      ASSERT_EQ(processed_at_rho(std::nextafter(q.rho, 2.0)), std::pair(std::uint64_t{0}, std::size_t{0}))
+          << "trial " << trial << ", seed " << seed;
+      ASSERT_EQ(processed_at_rho(q.rho).first, 1u) << "trial " << trial << ", seed " << seed;
+    }
   }
   EXPECT_GE(tried, 30);
 }
