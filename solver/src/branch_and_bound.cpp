@@ -278,19 +278,19 @@ void pull_inside_literals(double* x, std::span<const BoxLiteral> literals, const
 // and a solve inserts every combination it enumerates).
 class PackedSet {
  public:
-  // Empties the set, keeping a moderate capacity for the next solve.
+  // Empties the set, keeping a moderate capacity for the next solve. Only the slots in
+  // use are reset: one large solve left the table at thousands of slots, and filling
+  // them all before each of the small solves after it (a 2,244-slot mean in refining
+  // 50,000 points) wrote 36 KB per solve.
   void clear() {
     if (slots_.size() > 4096) slots_ = std::vector<Slot>(256);
-    else std::fill(slots_.begin(), slots_.end(), Slot{});
-    size_ = 0;
+    else
+      for (std::uint32_t i : used_) slots_[i] = Slot{};
+    used_.clear();
   }
   bool insert(std::uint64_t a, std::uint64_t b) {
-    if (2 * (size_ + 1) > slots_.size()) grow();
-    if (insert_slot(a, b)) {
-      ++size_;
-      return true;
-    }
-    return false;
+    if (2 * (used_.size() + 1) > slots_.size()) grow();
+    return insert_slot(a, b);
   }
 
  private:
@@ -302,6 +302,7 @@ class PackedSet {
     for (std::size_t i = hash(a, b) & mask;; i = (i + 1) & mask) {
       if (slots_[i].a == 0) {
         slots_[i] = {a, b};
+        used_.push_back(static_cast<std::uint32_t>(i));
         return true;
       }
       if (slots_[i].a == a && slots_[i].b == b) return false;
@@ -314,11 +315,12 @@ class PackedSet {
   void grow() {
     std::vector<Slot> old = std::move(slots_);
     slots_.assign(old.empty() ? 256 : 2 * old.size(), Slot{});
+    used_.clear();
     for (const Slot& s : old)
       if (s.a != 0) insert_slot(s.a, s.b);
   }
   std::vector<Slot> slots_;
-  std::size_t size_ = 0;
+  std::vector<std::uint32_t> used_;  // the occupied slots' indices
 };
 
 // What a box's sign test of one primitive reads. Ball: centre v, the thresholds a, b
