@@ -177,6 +177,11 @@ class Engine {
     const auto start = std::chrono::steady_clock::now();
     if (m_.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
     m_.set_debug_checks(p_.debug_checks);
+    // Off again however run() ends (a size field's bad value throws mid-refinement).
+    struct DebugChecksOff {
+      Delaunay& m;
+      ~DebugChecksOff() { m.set_debug_checks(false); }
+    } debug_checks_off{m_};
     domain_.init(m_, p_.coplanar_tolerance);
     stats_.protected_vertices = domain_.num_protected();
     stats_.facets = domain_.num_facets();
@@ -210,7 +215,6 @@ class Engine {
     // A hull flat within the coplanarity tolerance is one facet (or a few) with every tet
     // on it: no domain is left to refine, and the empty mesh would meet every bound.
     if (!all.empty() && std::none_of(all.begin(), all.end(), [&](TetId t) { return domain_tet(t); })) {
-      m_.set_debug_checks(false);
       char tol[32];
       std::snprintf(tol, sizeof tol, "%g", p_.coplanar_tolerance);
       throw core::DegenerateInputError("refine: the convex hull is flat within the coplanarity tolerance " + std::string(tol) +
@@ -277,7 +281,16 @@ class Engine {
     const double rho = q.shortest > 0 ? q.R / q.shortest : kInf;
     if (rho >= p_.rho_bar) return true;
     if (p_.max_volume > 0 && q.volume > p_.max_volume) return true;
-    if (p_.size_field && q.R > p_.size_field(q.centre.data())) return true;
+    if (p_.size_field && q.has_centre) {
+      const double h = p_.size_field(q.centre.data());
+      if (!(h > 0)) {  // 0 or below would refine without end, NaN would be ignored
+        char why[160];
+        std::snprintf(why, sizeof why, "refine: size_field returned %g at (%.17g, %.17g, %.17g); it must be positive", h,
+                      q.centre[0], q.centre[1], q.centre[2]);
+        throw std::invalid_argument(why);
+      }
+      if (q.R > h) return true;
+    }
     if (s_.removes_slivers() && p_.sigma_bar > 0 && volume_edge_ratio(q.volume, q.shortest2) < p_.sigma_bar) {
       sliver = true;
       return true;

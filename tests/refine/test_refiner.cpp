@@ -302,6 +302,27 @@ TEST(Refiner, MaximumVolumeAndSizeField) {
     EXPECT_LE(R, p2.size_field(c) * (1 + 1e-12));
   });
   EXPECT_TRUE(sc::check_validity(graded).valid());
+  // A size field that is 0 somewhere would refine there without end, and NaN would be
+  // ignored: either is an error naming the point, the mesh left valid. +inf bounds nothing.
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    sc::Delaunay cut;
+    cut.insert_range(box_points(20, 3));
+    sr::RefineParams p3;
+    p3.debug_checks = true;
+    p3.size_field = [bad](const double* x) { return x[0] > 0.5 ? bad : 0.3; };
+    try {
+      sr::refine(cut, p3);
+      ADD_FAILURE() << "size field " << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("size_field returned"), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(sc::check_validity(cut).valid());
+  }
+  sc::Delaunay unbounded;
+  unbounded.insert_range(box_points(20, 3));
+  sr::RefineParams p4;
+  p4.size_field = [](const double*) { return std::numeric_limits<double>::infinity(); };
+  EXPECT_EQ(sr::refine(unbounded, p4).quality.poor_rho, 0u);
 }
 
 TEST(Refiner, DegenerateLatticeInput) {

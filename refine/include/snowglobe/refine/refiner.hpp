@@ -77,7 +77,10 @@ struct RefineParams {
   double delta = 0.2;
   double max_volume = 0;  // > 0: tets larger than this are poor
   // Optional size field: the largest acceptable circumradius at a point (evaluated at
-  // the tet's circumcentre); tets with a larger circumradius are poor.
+  // the tet's circumcentre, which for a tet at the boundary may lie outside the domain);
+  // tets with a larger circumradius are poor. It must return a positive value (+inf: no
+  // bound there): refine() throws std::invalid_argument naming the point where it
+  // returned 0, a negative value or NaN, the mesh left valid and partly refined.
   std::function<double(const double*)> size_field;
   bool torus_fallback = true;  // strategies 4-5: the spindle-torus fallback when a tet has no snow globe
   // Strategies 4-5: the placement stays inside the domain and outside the diametral
