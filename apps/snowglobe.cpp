@@ -344,10 +344,11 @@ int run_mesh(const std::vector<std::string>& args) {
                 "2^-10 of the shortest input edge, at least 256 ulps of the coordinates) left as they are: bounds no "
                 "placement meets drive refinement down a cascade of ever shorter edges\n",
                 static_cast<unsigned long long>(st.below_size_floor), st.size_floor);
-  if (st.protected_vertices)
-    std::printf("small angles %llu acute input vertices protected, %llu Steiner points refused inside their balls "
-                "(quality is not refined next to them)\n",
-                static_cast<unsigned long long>(st.protected_vertices), static_cast<unsigned long long>(st.protected_refusals));
+  if (st.protected_vertices || st.protected_segments)
+    std::printf("small angles %llu acute input vertices and %llu sharp segments (facets under 60 degrees) protected, %llu "
+                "Steiner points and splits refused inside their balls (quality is not refined next to them)\n",
+                static_cast<unsigned long long>(st.protected_vertices), static_cast<unsigned long long>(st.protected_segments),
+                static_cast<unsigned long long>(st.protected_refusals));
   if (st.solves)
     std::printf("snow globe  %llu built, %llu absent, %llu torus fallbacks, %llu empty picking regions, %llu sigma relaxations, %llu optimizer failures (%llu problems empty without solving); "
                 "%llu solves (%.1f sites, %.1f forbidden regions on average), %llu combinations, %llu escalated (then %llu signs decided in MPFR, %llu exactly), %llu approximate, %.3f s\n",
@@ -366,7 +367,7 @@ int run_mesh(const std::vector<std::string>& args) {
               q.min_dihedral_deg, q.max_dihedral_deg, q.max_rho, q.min_sigma, q.min_sigma_normalized);
   // Circumcentre-like strategies do not remove slivers: their bounds are rho_bar's.
   const bool removes_slivers = params.strategy != rf::StrategyKind::Circumcenter && params.strategy != rf::StrategyKind::OffCenter;
-  const bool met = q.poor_rho == 0 && (!removes_slivers || (q.slivers == 0 && q.small_dihedral == 0));
+  const bool met = q.poor_rho == 0 && q.too_large == 0 && (!removes_slivers || (q.slivers == 0 && q.small_dihedral == 0));
   std::printf("bounds      %s: %zu tets with rho >= %g", r.budget_exhausted ? "budget exhausted" : (met ? "met" : "NOT met"),
               q.poor_rho, params.rho_bar);
   // (A circumcentre strategy's "met" says nothing of slivers: say so beside their count.)
@@ -374,7 +375,9 @@ int run_mesh(const std::vector<std::string>& args) {
   std::printf(removes_slivers ? ", %zu with sigma < %g" : " %zu with sigma < %g", q.slivers, params.sigma_bar);
   if (params.min_dihedral_deg > 0)
     std::printf(", %zu with a dihedral angle < %g deg", q.small_dihedral, params.min_dihedral_deg);
-  std::printf(removes_slivers ? "\n" : ")\n");
+  std::printf(removes_slivers ? "" : ")");
+  if (params.max_volume > 0) std::printf(", %zu with volume > %g", q.too_large, params.max_volume);
+  std::printf("\n");
   std::printf("dihedrals  ");
   for (std::size_t b = 0; b < q.dihedral_deg.counts.size(); ++b)
     if (q.dihedral_deg.counts[b]) std::printf(" [%zu,%zu):%llu", 5 * b, 5 * b + 5, static_cast<unsigned long long>(q.dihedral_deg.counts[b]));

@@ -103,6 +103,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       note_fold(mesh, v, d, a, b);
       const auto seg = static_cast<std::uint32_t>(segment_facets_.size());
       segment_facets_.push_back({facet_of[i], facet_of[j]});
+      segment_ends_.push_back({a, b});
       if (limit > 0) vertices_along(mesh, a, b, facet_of[i], facet_of[j], limit, on_edge);
       VertexId from = a;
       for (VertexId w : on_edge) subsegments_.set(key(from, w), seg), from = w;
@@ -110,6 +111,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
     }
   }
   protect_acute_vertices(mesh);
+  protect_sharp_segments(mesh);
   walk_ = piece_plane_.size() > kWalkFacets;
   input_ = walk_ ? mesh : core::Delaunay{};
   walk_hint_ = core::kNone;
@@ -139,22 +141,19 @@ void build_kd(std::vector<T>& items, std::size_t lo, std::size_t hi, int depth) 
   build_kd(items, lo, mid, depth + 1);
   build_kd(items, mid + 1, hi, depth + 1);
 }
+// Whether a ball of items[lo, hi) (centre c, radius r, at most reach) holds x strictly
+// (by a relative 1e-9 of its radius).
 template <class T>
-void nearest_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int depth, const double* x, double& best,
-                std::size_t& at) {
-  if (lo >= hi) return;
+bool any_ball_kd(const std::vector<T>& items, std::size_t lo, std::size_t hi, int depth, const double* x, double reach) {
+  if (lo >= hi) return false;
   const std::size_t mid = lo + (hi - lo) / 2;
-  const double d = dist2(x, items[mid].c.data());
-  if (d < best) best = d, at = mid;
+  const double r = items[mid].r * (1 - 1e-9);
+  if (dist2(x, items[mid].c.data()) < r * r) return true;
   const auto axis = static_cast<std::size_t>(depth % 3);
+  // (Centres left of mid are at most its coordinate, those right of it at least.)
   const double diff = x[axis] - items[mid].c[axis];
-  if (diff < 0) {
-    nearest_kd(items, lo, mid, depth + 1, x, best, at);
-    if (diff * diff < best) nearest_kd(items, mid + 1, hi, depth + 1, x, best, at);
-  } else {
-    nearest_kd(items, mid + 1, hi, depth + 1, x, best, at);
-    if (diff * diff < best) nearest_kd(items, lo, mid, depth + 1, x, best, at);
-  }
+  if (diff < reach && any_ball_kd(items, lo, mid, depth + 1, x, reach)) return true;
+  return diff > -reach && any_ball_kd(items, mid + 1, hi, depth + 1, x, reach);
 }
 }  // namespace
 
@@ -361,8 +360,61 @@ void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
     const double* p = mesh.point(v);
     protected_.push_back({{p[0], p[1], p[2]}, r});
   }
-  // (The map's order is not deterministic, the tree is: sort first.)
-  std::sort(protected_.begin(), protected_.end(), [](const Protected& a, const Protected& b) { return a.c < b.c; });
+  num_acute_ = protected_.size();
+}
+
+void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
+  sharp_.assign(segment_facets_.size(), 0);
+  num_sharp_ = 0;
+  // Each segment's vertices (its ends and the input vertices put on it), from the
+  // subsegments.
+  std::vector<std::vector<VertexId>> along(segment_facets_.size());
+  subsegments_.for_each([&](std::uint64_t k, std::uint32_t s) {
+    along[s].push_back(static_cast<VertexId>(k >> 32));
+    along[s].push_back(static_cast<VertexId>(k & 0xFFFFFFFFu));
+  });
+  std::vector<VertexId> nbrs;
+  std::vector<const double*> near;
+  for (std::size_t s = 0; s < segment_facets_.size(); ++s) {
+    // Facet planes are oriented with the domain on their negative side (outward normals):
+    // an interior dihedral angle under 60 degrees is a dot product under -1/2.
+    const UnitPlane f(facet_plane_[static_cast<std::size_t>(segment_facets_[s][0])]);
+    const UnitPlane g(facet_plane_[static_cast<std::size_t>(segment_facets_[s][1])]);
+    if (!(f.n[0] * g.n[0] + f.n[1] * g.n[1] + f.n[2] * g.n[2] < -0.5)) continue;
+    sharp_[s] = 1;
+    ++num_sharp_;
+    std::vector<VertexId>& on = along[s];
+    std::sort(on.begin(), on.end());
+    on.erase(std::unique(on.begin(), on.end()), on.end());
+    near.clear();
+    for (VertexId v : on) {
+      mesh.incident_vertices(v, nbrs);
+      for (VertexId w : nbrs)
+        if (w != core::kGhost && !std::binary_search(on.begin(), on.end(), w)) near.push_back(mesh.point(w));
+    }
+    const double *pa = mesh.point(segment_ends_[s][0]), *pb = mesh.point(segment_ends_[s][1]);
+    const double len = std::sqrt(dist2(pa, pb));
+    // Centres from a to b, each ball sized by its centre's nearest vertex off the segment
+    // and the next centre at most its radius on (at most 4,096 a segment: a vertex nearly
+    // on a long segment then lies inside a ball, and only refusals are lost next to it).
+    // A tenth, not 0.4 as at vertices: balls cover the whole segment, and on tet domains
+    // with a 10-45 degree dihedral angle refined to a volume bound of 1e-4, 0.4 left
+    // 8-269 vertices (most tets, too large, unrefined), 0.1 made 343-424 and left 42-99
+    // tets poor, 0.025 made 411-1,122 and left 66-326.
+    const double least = std::ldexp(len, -12);
+    for (double t = 0; t < len;) {
+      Centre c;
+      for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = pa[k] + (t / len) * (pb[k] - pa[k]);
+      double nn = len;
+      for (const double* q : near) nn = std::min(nn, std::sqrt(dist2(c.data(), q)));
+      const double r = std::max(std::ldexp(1.0, std::ilogb(0.1 * nn)), least);
+      protected_.push_back({c, r});
+      t += r;
+    }
+    protected_.push_back({{pb[0], pb[1], pb[2]}, protected_.back().r});
+  }
+  // (The segments' and the map's orders are not deterministic, the tree is: sort first.)
+  std::sort(protected_.begin(), protected_.end(), [](const Protected& a, const Protected& b) { return a.c < b.c || (a.c == b.c && a.r < b.r); });
   build_kd(protected_, 0, protected_.size(), 0);
   max_protect_radius_ = 0;
   for (const Protected& b : protected_) max_protect_radius_ = std::max(max_protect_radius_, b.r);
@@ -370,17 +422,11 @@ void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
 
 bool Domain::in_protected_ball(const double* x) const {
   if (protected_.empty()) return false;
-  // The balls are disjoint, so a ball holding x is that of x's nearest centre, and that
-  // centre is within the largest radius: the search looks no farther. (From infinity it
-  // searched on for the many points far from every acute vertex: refining the hull of
-  // couplingdown.off, these queries took 92M instructions, now 29M; the meshes are the
-  // same.)
-  double best = max_protect_radius_ * max_protect_radius_;
-  std::size_t at = protected_.size();
-  nearest_kd(protected_, 0, protected_.size(), 0, x, best, at);
-  if (at == protected_.size()) return false;
-  const double r = protected_[at].r * (1 - 1e-9);
-  return best < r * r;
+  // A ball holding x has its centre within the largest radius: the search looks no
+  // farther. (Searching from infinity for the many points far from every acute vertex,
+  // refining the hull of couplingdown.off, these queries took 92M instructions instead
+  // of 29M.)
+  return any_ball_kd(protected_, 0, protected_.size(), 0, x, max_protect_radius_);
 }
 
 bool Domain::split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const {

@@ -214,11 +214,30 @@ class Domain {
   // a ball could improve are left as they are: Delaunay refinement cannot meet a
   // radius-edge bound next to small input angles in general (TetGen leaves such tets
   // too: bench_refine's sphere rows).
+  //
+  // Small angles between facets. Two facets that meet along a segment at a small
+  // interior dihedral angle split each other without end in the same way: a subfacet's
+  // split point on one encroaches a subfacet of the other, and the pieces shrink towards
+  // the segment. Measured on tet domains with one dihedral angle theta refined to a
+  // volume bound of 1e-4: theta = 50 degrees or less went past 100,000 insertions
+  // (TetGen: 936 vertices at 45), 55 degrees and more ended (550-660 vertices). Below 60
+  // degrees (no guarantee: 90 is the classic bound, and covering every segment under 90
+  // degrees left most of a tet domain unrefined) the segment is "sharp": it
+  // is covered by a chain of protecting balls centred on it, each of radius the
+  // largest power of two at most 0.1 times the distance from its centre to the nearest
+  // input vertex off the segment (among the Delaunay neighbours of the segment's
+  // vertices), consecutive centres at most a radius apart. The segment is not split (its
+  // pieces lie in the balls), and as at acute vertices no Steiner point goes strictly
+  // inside a ball and the tets there are left as they are.
   // The protecting radius of v, or 0 (not an acute input vertex).
   double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
-  std::size_t num_protected() const { return protected_.size(); }
-  // Whether x lies strictly inside a protecting ball (by a relative 1e-9 of its radius,
-  // so that shell points, a rounding error from the sphere, do not). O(log n) expected.
+  std::size_t num_protected() const { return num_acute_; }
+  // Whether segment s is sharp (its subsegments are not split), and how many are.
+  bool sharp_segment(int s) const { return s >= 0 && static_cast<std::size_t>(s) < sharp_.size() && sharp_[static_cast<std::size_t>(s)]; }
+  std::size_t num_sharp_segments() const { return num_sharp_; }
+  // Whether x lies strictly inside a protecting ball, an acute vertex's or a sharp
+  // segment's (by a relative 1e-9 of its radius, so that shell points, a rounding error
+  // from the sphere, do not). O(log n + balls within the largest radius) expected.
   bool in_protected_ball(const double* x) const;
   // The point splitting subsegment ab: its midpoint, or for a piece out of a protected
   // vertex the shell point nearest to the midpoint (never inside the ball); false when
@@ -285,15 +304,19 @@ class Domain {
   void group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& ghosts, const std::unordered_map<TetId, int>& index,
                     const std::vector<int>& piece_of, double limit);
   std::vector<double> protect_radius_;  // per vertex (input vertices only), 0: none
-  // The protected vertices' centres and radii as a k-d tree (implicit, median splits):
-  // the balls are disjoint, so only the nearest centre can hold a point.
+  // Every protecting ball's centre and radius as a k-d tree (implicit, median splits).
+  // The acute vertices' balls are disjoint, a sharp segment's overlap.
   struct Protected {
     std::array<double, 3> c;
     double r;
   };
   std::vector<Protected> protected_;
   double max_protect_radius_ = 0;
+  std::size_t num_acute_ = 0, num_sharp_ = 0;
+  std::vector<std::array<VertexId, 2>> segment_ends_;  // per segment, its input vertices
+  std::vector<std::uint8_t> sharp_;                    // per segment
   void protect_acute_vertices(const core::Delaunay& mesh);
+  void protect_sharp_segments(const core::Delaunay& mesh);
 };
 
 }  // namespace snowglobe::refine::detail

@@ -184,6 +184,7 @@ class Engine {
     } debug_checks_off{m_};
     domain_.init(m_, p_.coplanar_tolerance);
     stats_.protected_vertices = domain_.num_protected();
+    stats_.protected_segments = domain_.num_sharp_segments();
     stats_.facets = domain_.num_facets();
     stats_.facet_pieces = domain_.num_pieces();
     stats_.segments = domain_.num_segments();
@@ -590,6 +591,11 @@ class Engine {
     const double *a = m_.point(k[0]), *b = m_.point(k[1]);
     const TetId t = edge_tet(k[0], k[1]);
     bool enc = forced || t == kNone;  // a missing subsegment is encroached
+    if (t != kNone && domain_.sharp_segment(seg)) {  // in its protecting balls (domain.hpp)
+      ++stats_.protected_refusals;
+      refuse(k);
+      return;
+    }
     if (!enc) around_edge(t, k[0], k[1], [&](TetId, VertexId x, VertexId y) {
       for (VertexId w : {x, y})
         if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
@@ -831,6 +837,14 @@ FinalQuality measure_quality(const core::Delaunay& mesh, const RefineParams& par
     if (params.min_dihedral_deg > 0 &&
         has_dihedral_below(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), cos_bound, sin_bound))
       ++fq.small_dihedral;
+    if (params.max_volume > 0 && q.volume > params.max_volume) {
+      ++fq.too_large;
+    } else if (params.size_field) {
+      double c[3];
+      if (circumcenter(mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2]), mesh.point(v[3]), c) &&
+          q.circumradius > params.size_field(c))
+        ++fq.too_large;
+    }
     for (double d : q.dihedral) add(fq.dihedral_deg, d * kDeg);
     add(fq.rho, q.rho);
     add(fq.sigma_normalized, q.sigma_normalized);

@@ -139,6 +139,9 @@ struct FinalQuality {
   double max_rho = 0, min_sigma = 0, min_sigma_normalized = 0;
   std::size_t poor_rho = 0, slivers = 0;  // tets still violating rho_bar / sigma_bar
   std::size_t small_dihedral = 0;         // tets with a dihedral angle below min_dihedral_deg
+  // Tets above max_volume, or whose circumradius exceeds the size field at their
+  // circumcentre (the engine's own tests: next to protecting balls they can be left).
+  std::size_t too_large = 0;
   Histogram dihedral_deg;  // 5-degree bins over [0, 180)
   Histogram rho;           // 0.1-wide bins over [0.6, 3), last bin open
   Histogram sigma_normalized;  // 0.1-wide bins over [0, 3), last bin open (sigma uses the shortest edge: it can exceed the regular tet's)
@@ -175,9 +178,10 @@ struct RefineStats {
   // edges (1e-16 after 6,600 insertions) into exact arithmetic at every step.
   double size_floor = 0;
   std::uint64_t below_size_floor = 0;
-  // Acute input vertices (two input segments at less than 90 degrees) and the Steiner
-  // points refused inside their protecting balls (refine()'s contract).
-  std::uint64_t protected_vertices = 0, protected_refusals = 0;
+  // Acute input vertices (two input segments at less than 90 degrees), sharp segments
+  // (two facets at an interior dihedral angle under 60 degrees), and the Steiner points
+  // and boundary splits refused inside their protecting balls (refine()'s contract).
+  std::uint64_t protected_vertices = 0, protected_segments = 0, protected_refusals = 0;
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
   std::uint64_t picking_empty = 0;  // no picking region (R <= gamma l, or a flat tet): circumcentre
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
@@ -230,8 +234,11 @@ using EventLog = std::vector<InsertionEvent>;
 // input vertex). Its segments are split on concentric shells, and no Steiner point goes
 // strictly inside the ball, so refinement ends; the bounds are met except in tets with a
 // vertex next to such a ball (within about 1.5 radii), which are left as they are
-// (RefineStats::protected_vertices, protected_refusals). Inputs without small angles
-// (a box) are refined exactly as without the rule.
+// (RefineStats::protected_vertices, protected_refusals). Likewise a hull segment where
+// two facets meet at an interior dihedral angle under 60 degrees (a tet domain's sharp
+// edge) is covered by a chain of protecting balls and not split, and the tets next to it
+// are left as they are (RefineStats::protected_segments). Inputs without small angles
+// (a box) are refined exactly as without the rules.
 // Poor tets whose shortest edge is below RefineStats::size_floor are left as they are
 // (RefineStats::below_size_floor): the bounds are then not met there, and the final
 // quality says so. No benchmark input or bundled surface comes near the floor.
