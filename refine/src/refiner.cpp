@@ -591,16 +591,16 @@ class Engine {
     const double *a = m_.point(k[0]), *b = m_.point(k[1]);
     const TetId t = edge_tet(k[0], k[1]);
     bool enc = forced || t == kNone;  // a missing subsegment is encroached
-    if (t != kNone && domain_.sharp_segment(seg)) {  // in its protecting balls (domain.hpp)
-      ++stats_.protected_refusals;
-      refuse(k);
-      return;
-    }
     if (!enc) around_edge(t, k[0], k[1], [&](TetId, VertexId x, VertexId y) {
       for (VertexId w : {x, y})
         if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
     });
     if (!enc) return;
+    if (t != kNone && domain_.sharp_segment(seg)) {  // inside its protecting balls (domain.hpp)
+      ++stats_.protected_refusals;
+      refuse(k);
+      return;
+    }
     P3 mid;
     if (!domain_.split_point(k[0], k[1], a, b, mid)) {
       ++stats_.protected_refusals;
