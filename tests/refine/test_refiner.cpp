@@ -281,8 +281,26 @@ TEST(Refiner, MaximumVolumeAndSizeField) {
     const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
     EXPECT_LE(q.volume, params.max_volume);
   });
+  EXPECT_EQ(r.quality.too_large, 0u);
   check_inside_box(dt, 2, 1, 1);
   check_box_boundary(dt, r, 2, 1, 1);
+  // The report counts the tets above the bound, checked on the unrefined box (its
+  // tets, volume 1/3 each or so, against a bound refinement never saw).
+  sc::Delaunay coarse;
+  coarse.insert_range(box_points(0, 1, 2, 1, 1));
+  sr::RefineParams tight = params;
+  tight.max_volume = 0.01;
+  std::size_t above = 0;
+  coarse.for_each_finite_tet([&](sc::TetId t) {
+    const sc::VertexId* v = coarse.vertices(t);
+    above += sr::tet_quality(coarse.point(v[0]), coarse.point(v[1]), coarse.point(v[2]), coarse.point(v[3])).volume > 0.01;
+  });
+  EXPECT_GT(above, 0u);
+  EXPECT_EQ(sr::measure_quality(coarse, tight).too_large, above);
+  sr::RefineParams fine;
+  fine.size_field = [](const double*) { return 0.01; };  // below every coarse tet's circumradius
+  const sr::FinalQuality fq = sr::measure_quality(coarse, fine);
+  EXPECT_EQ(fq.too_large, fq.tets);
 
   // A graded size field: fine near the origin.
   sc::Delaunay graded;
@@ -303,6 +321,7 @@ TEST(Refiner, MaximumVolumeAndSizeField) {
     EXPECT_LE(R, p2.size_field(c) * (1 + 1e-12));
   });
   EXPECT_TRUE(sc::check_validity(graded).valid());
+  EXPECT_EQ(r.quality.too_large, 0u);
   // A size field that is 0 somewhere would refine there without end, and NaN would be
   // ignored: either is an error naming the point, the mesh left valid. +inf bounds nothing.
   for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
