@@ -67,6 +67,11 @@ set_tests_properties(cli.mesh_circumcenter_slivers PROPERTIES
 add_test(NAME cli.mesh_close_picking_region COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --gamma 0.1 --delta 1)
 set_tests_properties(cli.mesh_close_picking_region PROPERTIES
   PASS_REGULAR_EXPRESSION "gamma 0.1 and delta 1 keep the picking region's points only 0.1 times the shortest edge" LABELS cli)
+# A tet domain with a 45-degree dihedral angle: refined to a volume bound it used to split
+# its two facets at that edge without end; its sharp segments are protected now.
+add_test(NAME cli.mesh_sharp_segments COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/wedge45.xyz --max-volume 1e-4 --check)
+set_tests_properties(cli.mesh_sharp_segments PROPERTIES
+  PASS_REGULAR_EXPRESSION "and 2 sharp segments \\(facets under 60 degrees\\) protected.*bounds      NOT met: [0-9]+ tets with rho >= 1.4, [0-9]+ with sigma < 0.02, [0-9]+ with volume > 0.0001.*check       valid" LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
