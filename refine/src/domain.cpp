@@ -366,6 +366,7 @@ void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
 void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
   sharp_.assign(segment_facets_.size(), 0);
   num_sharp_ = 0;
+  presplit_.clear();
   // Each segment's vertices (its ends and the input vertices put on it), from the
   // subsegments.
   std::vector<std::vector<VertexId>> along(segment_facets_.size());
@@ -397,11 +398,9 @@ void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
     // Centres from a to b, each ball sized by its centre's nearest vertex off the segment
     // and the next centre at most its radius on (at most 4,096 a segment: a vertex nearly
     // on a long segment then lies inside a ball, and only refusals are lost next to it).
-    // A tenth, not 0.4 as at vertices: balls cover the whole segment, and on tet domains
-    // with a 10-45 degree dihedral angle refined to a volume bound of 1e-4, 0.4 left
-    // 8-269 vertices (most tets, too large, unrefined), 0.1 made 343-424 and left 42-99
-    // tets poor, 0.025 made 411-1,122 and left 66-326.
+    // (A tenth of the distance: domain.hpp.)
     const double least = std::ldexp(len, -12);
+    std::vector<Centre> chain;
     for (double t = 0; t < len;) {
       Centre c;
       for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = pa[k] + (t / len) * (pb[k] - pa[k]);
@@ -409,9 +408,12 @@ void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
       for (const double* q : near) nn = std::min(nn, std::sqrt(dist2(c.data(), q)));
       const double r = std::max(std::ldexp(1.0, std::ilogb(0.1 * nn)), least);
       protected_.push_back({c, r});
+      if (t > 0 && len - t >= 0.5 * r) chain.push_back(c);  // (not a's centre, nor one next to b)
       t += r;
     }
     protected_.push_back({{pb[0], pb[1], pb[2]}, protected_.back().r});
+    // The engine splits the segment at the centres, if its only vertices are its ends.
+    if (on.size() == 2) presplit_.push_back({static_cast<int>(s), std::move(chain)});
   }
   // (The segments' and the map's orders are not deterministic, the tree is: sort first.)
   std::sort(protected_.begin(), protected_.end(), [](const Protected& a, const Protected& b) { return a.c < b.c || (a.c == b.c && a.r < b.r); });

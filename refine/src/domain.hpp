@@ -226,15 +226,31 @@ class Domain {
   // is covered by a chain of protecting balls centred on it, each of radius the
   // largest power of two at most 0.1 times the distance from its centre to the nearest
   // input vertex off the segment (among the Delaunay neighbours of the segment's
-  // vertices), consecutive centres at most a radius apart. The segment is not split (its
-  // pieces lie in the balls), and as at acute vertices no Steiner point goes strictly
-  // inside a ball and the tets there are left as they are.
+  // vertices), consecutive centres a radius apart. Before refinement the segment is split
+  // at the inner centres (sharp_splits) and never again (its pieces lie in the balls),
+  // and as at acute vertices no other Steiner point goes strictly inside a ball and the
+  // tets there are left as they are. Without those splits the whole segment stayed one
+  // edge and the tets along it poor: a corner tet (three 54.7-degree edges) refined to a
+  // volume bound of 1e-4 kept 208 poor tets, 16 with them; a coarse input pays for them
+  // (the corner tet with one interior point, no volume bound: 316 vertices and 24 poor
+  // tets, against 12 and 9 without the splits and 33 and none before sharp segments).
+  // A tenth of the distance, not 0.4 as at vertices: on tet domains refined to a volume
+  // bound, 0.4 and 0.2 left 2-8 times as many poor or too large tets.
   // The protecting radius of v, or 0 (not an acute input vertex).
   double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
   std::size_t num_protected() const { return num_acute_; }
   // Whether segment s is sharp (its subsegments are not split), and how many are.
   bool sharp_segment(int s) const { return s >= 0 && static_cast<std::size_t>(s) < sharp_.size() && sharp_[static_cast<std::size_t>(s)]; }
   std::size_t num_sharp_segments() const { return num_sharp_; }
+  // The points each sharp segment is split at before refinement (its inner ball centres,
+  // in order from segment_end(s, 0)): its pieces are then about a ball's radius long
+  // rather than the whole segment, which left the tets along it poor.
+  struct SharpSplits {
+    int segment;
+    std::vector<std::array<double, 3>> points;
+  };
+  const std::vector<SharpSplits>& sharp_splits() const { return presplit_; }
+  VertexId segment_end(int s, int i) const { return segment_ends_[static_cast<std::size_t>(s)][static_cast<std::size_t>(i)]; }
   // Whether x lies strictly inside a protecting ball, an acute vertex's or a sharp
   // segment's (by a relative 1e-9 of its radius, so that shell points, a rounding error
   // from the sphere, do not). O(log n + balls within the largest radius) expected.
@@ -315,6 +331,7 @@ class Domain {
   std::size_t num_acute_ = 0, num_sharp_ = 0;
   std::vector<std::array<VertexId, 2>> segment_ends_;  // per segment, its input vertices
   std::vector<std::uint8_t> sharp_;                    // per segment
+  std::vector<SharpSplits> presplit_;
   void protect_acute_vertices(const core::Delaunay& mesh);
   void protect_sharp_segments(const core::Delaunay& mesh);
 };

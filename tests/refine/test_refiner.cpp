@@ -1254,14 +1254,20 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
     EXPECT_TRUE(sc::check_validity(dt).valid());
     if (theta < 60) {
       // Edge ab (the x axis from 0 to 1) is sharp; c and d are 1 from it, so its balls
-      // have radius 1/16, centres at most that apart: they cover the tube of radius
-      // sqrt(3)/32 around it, and no Steiner point comes closer.
+      // have radius 1/16, centres that apart: they cover the tube of radius sqrt(3)/32
+      // around it, and no Steiner point off ab comes closer. On ab: the 15 inner centres.
+      std::size_t on_edge = 0;
       for (sc::VertexId w = 4; w < dt.vertex_capacity(); ++w) {
         if (!dt.in_mesh(w)) continue;
         const double* p = dt.point(w);
-        const double x = std::clamp(p[0], 0.0, 1.0);
-        ASSERT_GE(std::hypot(p[0] - x, p[1], p[2]), std::sqrt(3.0) / 32 * (1 - 1e-6)) << "theta " << theta << ", vertex " << w;
+        const double x = std::clamp(p[0], 0.0, 1.0), d = std::hypot(p[0] - x, p[1], p[2]);
+        if (d < 1e-12) {  // on ab: one of the points it was split at, a ball's radius apart
+          ++on_edge;
+          continue;
+        }
+        ASSERT_GE(d, std::sqrt(3.0) / 32 * (1 - 1e-6)) << "theta " << theta << ", vertex " << w;
       }
+      EXPECT_EQ(on_edge, 15u) << "theta " << theta;
     }
   }
 }
