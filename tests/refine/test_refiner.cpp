@@ -1245,7 +1245,9 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
     sr::RefineParams params;
     params.max_volume = 1e-4;
     params.max_steiner = 100'000;
-    const sr::RefineResult r = sr::refine(dt, params);
+    sr::EventLog log;
+    const sr::RefineResult r = sr::refine(dt, params, &log);
+    check_log(log, params);
     std::printf("theta %g: %zu sharp segments, %llu Steiner points, %zu poor and %zu too large tets left\n", theta, sharp,
                 static_cast<unsigned long long>(r.stats.steiner), r.quality.poor_rho, r.quality.too_large);
     ASSERT_FALSE(r.budget_exhausted) << "theta " << theta;
