@@ -1224,8 +1224,8 @@ TEST(Refiner, SmallInputAnglesEndWithPoorTetsOnlyAtTheirVertices) {
 // Facets meeting at a small dihedral angle split each other without end (each split
 // point encroaches the other facet's piece next to their segment): a tet domain with a
 // 45-degree dihedral angle refined to a volume bound went past 200,000 insertions. A
-// segment under 60 degrees is covered by protecting balls and not split; refinement
-// ends, with no Steiner point next to the segment.
+// segment under 60 degrees is covered by protecting balls, split once at their centres;
+// refinement ends, with no other Steiner point next to the segment.
 TEST(Refiner, SharpSegmentsEndRefinement) {
   for (double theta : {10.0, 25.0, 45.0, 70.0}) {
     const double t = theta * std::numbers::pi / 180;
