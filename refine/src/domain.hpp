@@ -239,7 +239,8 @@ class Domain {
   // The protecting radius of v, or 0 (not an acute input vertex).
   double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
   std::size_t num_protected() const { return num_acute_; }
-  // Whether segment s is sharp (its subsegments are not split), and how many are.
+  // Whether segment s is sharp (its subsegments are not split after sharp_splits), and
+  // how many are.
   bool sharp_segment(int s) const { return s >= 0 && static_cast<std::size_t>(s) < sharp_.size() && sharp_[static_cast<std::size_t>(s)]; }
   std::size_t num_sharp_segments() const { return num_sharp_; }
   // The points each sharp segment is split at before refinement (its inner ball centres,
