@@ -461,6 +461,17 @@ TEST(Refiner, SizeFloorStopsACascade) {
   EXPECT_EQ(sr::refine(off, once).stats.size_floor, 0x1p-14 * (1 + 0x1p-30));
 }
 
+// The measures of the one finite tet of a triangulation of four points, in the mesh's
+// vertex order (the order the engine measures it in).
+namespace {
+sr::TetQuality only_tet_quality(const sc::Delaunay& dt) {
+  sc::TetId tet = 0;
+  dt.for_each_finite_tet([&](sc::TetId t) { tet = t; });
+  const sc::VertexId* v = dt.vertices(tet);
+  return sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+}
+}  // namespace
+
 // The queue's sliver test and the reported quality read sigma the same way, to the bit:
 // snow-globe placements land on forbidden regions' boundaries, so tets with sigma within
 // rounding of sigma_bar are common (a 212,000-vertex mesh kept one the report then called
@@ -478,10 +489,7 @@ TEST(Refiner, PoorTestsAgreeWithTheReportToTheBit) {
       for (double x : p) xyz.push_back(x + rng.uniform(-0.15, 0.15));
     sc::Delaunay dt;
     dt.insert_range(xyz);
-    sc::TetId tet = 0;
-    dt.for_each_finite_tet([&](sc::TetId t) { tet = t; });
-    const sc::VertexId* v = dt.vertices(tet);
-    const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    const sr::TetQuality q = only_tet_quality(dt);
     const double sigma = q.sigma;
     sr::RefineParams params;
     params.rho_bar = 1e3;
@@ -1233,10 +1241,7 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
     sc::Delaunay dt;
     dt.insert_range(xyz);
     // The oracle: the input tet's own dihedral angles under 60 degrees (none near it).
-    sc::TetId tet = 0;
-    dt.for_each_finite_tet([&](sc::TetId u) { tet = u; });
-    const sc::VertexId* v = dt.vertices(tet);
-    const sr::TetQuality q = sr::tet_quality(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    const sr::TetQuality q = only_tet_quality(dt);
     std::size_t sharp = 0;
     for (double a : q.dihedral) {
       ASSERT_GT(std::fabs(a * 180 / std::numbers::pi - 60), 1) << "theta " << theta;
