@@ -238,7 +238,7 @@ class Engine {
       for (const auto& c : sp.points) {
         P3 x = c;
         detail::snap_to_line(m_.point(a), m_.point(b), x);
-        if (domain_.subsegment(from, b) != sp.segment) break;
+        if (domain_.subsegment(from, b) != sp.segment || stats_.steiner >= p_.max_steiner) break;
         const VertexId v = insert(x, Branch::SegmentSplit, 0.0, from, Feature{Feature::Segment, static_cast<std::uint32_t>(sp.segment)});
         if (v == kNone) break;
         domain_.split_subsegment(from, b, v, sp.segment);

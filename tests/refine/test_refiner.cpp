@@ -1275,6 +1275,14 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
         ASSERT_GE(d, std::sqrt(3.0) / 32 * (1 - 1e-6)) << "theta " << theta << ", vertex " << w;
       }
       EXPECT_EQ(on_edge, 15u) << "theta " << theta;
+      // The splits count against the budget like any insertion.
+      sc::Delaunay small;
+      small.insert_range(xyz);
+      sr::RefineParams three = params;
+      three.max_steiner = 3;
+      const sr::RefineResult b = sr::refine(small, three);
+      EXPECT_TRUE(b.budget_exhausted);
+      EXPECT_EQ(b.stats.steiner, 3u);
     }
   }
 }
