@@ -366,7 +366,7 @@ void Domain::protect_acute_vertices(const core::Delaunay& mesh) {
 void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
   sharp_.assign(segment_facets_.size(), 0);
   num_sharp_ = 0;
-  presplit_.clear();
+  chain_.assign(segment_facets_.size(), {});
   // Each segment's vertices (its ends and the input vertices put on it), from the
   // subsegments.
   std::vector<std::vector<VertexId>> along(segment_facets_.size());
@@ -400,7 +400,7 @@ void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
     // on a long segment then lies inside a ball, and only refusals are lost next to it).
     // (A tenth of the distance: domain.hpp.)
     const double least = std::ldexp(len, -12);
-    std::vector<Centre> chain;
+    SharpChain chain{{pa[0], pa[1], pa[2]}, {pb[0], pb[1], pb[2]}, {}};
     for (double t = 0; t < len;) {
       Centre c;
       for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = pa[k] + (t / len) * (pb[k] - pa[k]);
@@ -408,12 +408,12 @@ void Domain::protect_sharp_segments(const core::Delaunay& mesh) {
       for (const double* q : near) nn = std::min(nn, std::sqrt(dist2(c.data(), q)));
       const double r = std::max(std::ldexp(1.0, std::ilogb(0.1 * nn)), least);
       protected_.push_back({c, r});
-      if (t > 0 && len - t >= 0.5 * r) chain.push_back(c);  // (not a's centre, nor one next to b)
+      if (t > 0 && len - t >= 0.5 * r) chain.centres.push_back({t / len, c});  // (not a's centre, nor one next to b)
       t += r;
     }
     protected_.push_back({{pb[0], pb[1], pb[2]}, protected_.back().r});
-    // The engine splits the segment at the centres, if its only vertices are its ends.
-    if (on.size() == 2) presplit_.push_back({static_cast<int>(s), std::move(chain)});
+    // (Its pieces are split at the centres if its only vertices are its ends.)
+    if (on.size() == 2) chain_[s] = std::move(chain);
   }
   // (The segments' and the map's orders are not deterministic, the tree is: sort first.)
   std::sort(protected_.begin(), protected_.end(), [](const Protected& a, const Protected& b) { return a.c < b.c || (a.c == b.c && a.r < b.r); });
@@ -431,7 +431,24 @@ bool Domain::in_protected_ball(const double* x) const {
   return any_ball_kd(protected_, 0, protected_.size(), 0, x, max_protect_radius_);
 }
 
-bool Domain::split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const {
+bool Domain::split_point(int s, VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const {
+  if (sharp_segment(s)) {
+    // The centre strictly inside ab nearest its midpoint, by fractions along the segment
+    // (a piece's ends are the segment's or earlier centres, within rounding).
+    const SharpChain& chain = chain_[static_cast<std::size_t>(s)];
+    const double d[3] = {chain.b[0] - chain.a[0], chain.b[1] - chain.a[1], chain.b[2] - chain.a[2]};
+    const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    auto fraction = [&](const double* p) {
+      return ((p[0] - chain.a[0]) * d[0] + (p[1] - chain.a[1]) * d[1] + (p[2] - chain.a[2]) * d[2]) / dd;
+    };
+    double lo = fraction(pa), hi = fraction(pb);
+    if (lo > hi) std::swap(lo, hi);
+    const double mid = 0.5 * (lo + hi), slack = 1e-9;
+    double best = INFINITY;
+    for (const auto& [t, c] : chain.centres)
+      if (t > lo + slack && t < hi - slack && std::fabs(t - mid) < best) best = std::fabs(t - mid), out = c;
+    return best < INFINITY;
+  }
   const double ra = protect_radius(a), rb = protect_radius(b);
   if ((ra > 0) == (rb > 0)) {
     // Neither end protected, or both (an input segment: its midpoint is outside both

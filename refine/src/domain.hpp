@@ -226,40 +226,32 @@ class Domain {
   // is covered by a chain of protecting balls centred on it, each of radius the
   // largest power of two at most 0.1 times the distance from its centre to the nearest
   // input vertex off the segment (among the Delaunay neighbours of the segment's
-  // vertices), consecutive centres a radius apart. Before refinement the segment is split
-  // at the inner centres (sharp_splits) and never again (its pieces lie in the balls),
-  // and as at acute vertices no other Steiner point goes strictly inside a ball and the
-  // tets there are left as they are. Without those splits the whole segment stayed one
-  // edge and the tets along it poor: a corner tet (three 54.7-degree edges) refined to a
-  // volume bound of 1e-4 kept 208 poor tets, 16 with them; a coarse input pays for them
-  // (the corner tet with one interior point, no volume bound: 316 vertices and 24 poor
-  // tets, against 12 and 9 without the splits and 33 and none before sharp segments).
+  // vertices), consecutive centres a radius apart. The segment's pieces are split, when
+  // encroached, at the centre nearest their midpoint (split_point), as segments out of
+  // acute vertices are on shells; a piece between consecutive centres lies in the balls
+  // and is never split. As at acute vertices no other Steiner point goes strictly inside
+  // a ball, and the tets there are left as they are. Never splitting the segment left it
+  // one long edge and the tets along it poor: a corner tet (three 54.7-degree edges)
+  // refined to a volume bound of 1e-4 kept 208 poor tets.
   // A tenth of the distance, not 0.4 as at vertices: on tet domains refined to a volume
   // bound, 0.4 and 0.2 left 2-8 times as many poor or too large tets.
   // The protecting radius of v, or 0 (not an acute input vertex).
   double protect_radius(VertexId v) const { return v < protect_radius_.size() ? protect_radius_[v] : 0.0; }
   std::size_t num_protected() const { return num_acute_; }
-  // Whether segment s is sharp (its subsegments are not split after sharp_splits), and
-  // how many are.
+  // Whether segment s is sharp, and how many are.
   bool sharp_segment(int s) const { return s >= 0 && static_cast<std::size_t>(s) < sharp_.size() && sharp_[static_cast<std::size_t>(s)]; }
   std::size_t num_sharp_segments() const { return num_sharp_; }
-  // The points each sharp segment is split at before refinement (its inner ball centres,
-  // in order from segment_end(s, 0)): its pieces are then about a ball's radius long
-  // rather than the whole segment, which left the tets along it poor.
-  struct SharpSplits {
-    int segment;
-    std::vector<std::array<double, 3>> points;
-  };
-  const std::vector<SharpSplits>& sharp_splits() const { return presplit_; }
-  VertexId segment_end(int s, int i) const { return segment_ends_[static_cast<std::size_t>(s)][static_cast<std::size_t>(i)]; }
+
   // Whether x lies strictly inside a protecting ball, an acute vertex's or a sharp
   // segment's (by a relative 1e-9 of its radius, so that shell points, a rounding error
   // from the sphere, do not). O(log n + balls within the largest radius) expected.
   bool in_protected_ball(const double* x) const;
-  // The point splitting subsegment ab: its midpoint, or for a piece out of a protected
-  // vertex the shell point nearest to the midpoint (never inside the ball); false when
-  // ab is the piece inside a ball (not to be split).
-  bool split_point(VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const;
+  // The point splitting subsegment ab of segment s: its midpoint; for a piece out of a
+  // protected vertex the shell point nearest to the midpoint (never inside the ball);
+  // for a piece of a sharp segment the ball centre strictly inside it nearest to the
+  // midpoint. False when there is none: ab is the piece inside a vertex's ball, or
+  // between two consecutive centres of a sharp segment (not to be split).
+  bool split_point(int s, VertexId a, VertexId b, const double* pa, const double* pb, std::array<double, 3>& out) const;
   std::size_t num_segments() const { return segment_facets_.size(); }
   std::size_t num_subsegments() const { return subsegments_.size(); }
   // Input vertices that attach_near_vertices put on a further facet (interior ones onto
@@ -332,7 +324,13 @@ class Domain {
   std::size_t num_acute_ = 0, num_sharp_ = 0;
   std::vector<std::array<VertexId, 2>> segment_ends_;  // per segment, its input vertices
   std::vector<std::uint8_t> sharp_;                    // per segment
-  std::vector<SharpSplits> presplit_;
+  // A sharp segment's ends and inner ball centres, each with its fraction of the way
+  // from a (no centres when input vertices lie on it: then it is never split).
+  struct SharpChain {
+    std::array<double, 3> a, b;
+    std::vector<std::pair<double, std::array<double, 3>>> centres;
+  };
+  std::vector<SharpChain> chain_;  // per segment
   void protect_acute_vertices(const core::Delaunay& mesh);
   void protect_sharp_segments(const core::Delaunay& mesh);
 };

@@ -231,20 +231,6 @@ class Engine {
         if (edge_tet(a, b) == kNone) segments_.push_back({seg_key(a, b), true});
       });
 
-    // Sharp segments are split at their balls' centres once, here, and never again.
-    for (const detail::Domain::SharpSplits& sp : domain_.sharp_splits()) {
-      const VertexId a = domain_.segment_end(sp.segment, 0), b = domain_.segment_end(sp.segment, 1);
-      VertexId from = a;
-      for (const auto& c : sp.points) {
-        P3 x = c;
-        detail::snap_to_line(m_.point(a), m_.point(b), x);
-        if (domain_.subsegment(from, b) != sp.segment || stats_.steiner >= p_.max_steiner) break;
-        const VertexId v = insert(x, Branch::SegmentSplit, 0.0, from, Feature{Feature::Segment, static_cast<std::uint32_t>(sp.segment)});
-        if (v == kNone) break;
-        domain_.split_subsegment(from, b, v, sp.segment);
-        from = v;
-      }
-    }
     RefineResult result;
     while (true) {
       if (stats_.steiner >= p_.max_steiner) {
@@ -610,15 +596,10 @@ class Engine {
         if (w != kGhost && detail::in_diametral_ball(a, b, m_.point(w))) enc = true;
     });
     if (!enc) return;
-    if (t != kNone && domain_.sharp_segment(seg)) {  // inside its protecting balls (domain.hpp)
-      ++stats_.protected_refusals;
-      refuse(k);
-      return;
-    }
     P3 mid;
-    if (!domain_.split_point(k[0], k[1], a, b, mid)) {
+    if (!domain_.split_point(seg, k[0], k[1], a, b, mid)) {
       ++stats_.protected_refusals;
-      refuse(k);  // the piece next to an acute vertex (domain.hpp)
+      refuse(k);  // the piece next to an acute vertex, or a sharp segment's shortest (domain.hpp)
       return;
     }
     if (!detail::snap_to_line(a, b, mid)) ++stats_.boundary_points_rounded;

@@ -236,8 +236,8 @@ using EventLog = std::vector<InsertionEvent>;
 // vertex next to such a ball (within about 1.5 radii), which are left as they are
 // (RefineStats::protected_vertices, protected_refusals). Likewise a hull segment where
 // two facets meet at an interior dihedral angle under 60 degrees (a tet domain's sharp
-// edge) is covered by a chain of protecting balls, split once at their centres and
-// then never, and no other Steiner point goes inside them; the tets next to it
+// edge) is covered by a chain of protecting balls and split only at their centres, and
+// no other Steiner point goes inside them; the tets next to it
 // are left as they are (RefineStats::protected_segments). Inputs without small angles
 // (a box) are refined exactly as without the rules.
 // Poor tets whose shortest edge is below RefineStats::size_floor are left as they are
