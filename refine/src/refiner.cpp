@@ -607,6 +607,8 @@ class Engine {
       refuse(k);  // a and b are neighbouring doubles
       return;
     }
+    if (below_floor(std::min(std::hypot(mid[0] - a[0], mid[1] - a[1], mid[2] - a[2]), std::hypot(mid[0] - b[0], mid[1] - b[1], mid[2] - b[2])), k))
+      return;
     const VertexId m = insert(mid, Branch::SegmentSplit, 0.0, k[0], Feature{Feature::Segment, static_cast<std::uint32_t>(seg)});
     if (m != kNone) domain_.split_subsegment(k[0], k[1], m, seg);
   }
@@ -624,6 +626,7 @@ class Engine {
       refuse(k);
       return;
     }
+    if (below_floor(r, k)) return;
     const auto& plane = domain_.facet_plane(facet);
     if (!detail::snap_to_plane(plane[0].data(), plane[1].data(), plane[2].data(), cc)) ++stats_.boundary_points_rounded;
     if (domain_.in_protected_ball(cc.data())) {
@@ -656,6 +659,18 @@ class Engine {
 
   void refuse(const Key3& k) {
     if (refused_.insert(k).second) ++stats_.boundary_splits_refused;
+  }
+
+  // A boundary split whose point would be nearer than the size floor to the element's
+  // own vertices is refused, as poor tets that short are left (RefineStats::size_floor).
+  // Two segments a rounding error apart (a needle a few hundred ulps thick) otherwise
+  // split each other down to neighbouring doubles, each split a cavity of thousands of
+  // tets: 4,000 splits took 1.2 s and 5,000 did not end in 100 s.
+  bool below_floor(double edge, const Key3& k) {
+    if (!(edge < size_floor_)) return false;
+    if (!refused_.count(k)) ++stats_.boundary_below_size_floor;
+    refuse(k);
+    return true;
   }
 
   // --- Insertion -------------------------------------------------------------------------

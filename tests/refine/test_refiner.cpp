@@ -1289,6 +1289,33 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
   }
 }
 
+// A needle 1e-6 long and 1e-8 thick at 5e5 from the origin, where a double's ulp is
+// 6e-11: its hull segments lie a rounding error apart and encroach each other, and
+// without the size floor on boundary splits they split each other down to neighbouring
+// doubles, each split's cavity thousands of tets (3,000 splits used up this budget; 5,000
+// took over 100 s). Now the splits stop at the floor and refinement ends, the tets there
+// left as they are.
+TEST(Refiner, BoundarySplitsStopAtTheSizeFloor) {
+  const std::uint64_t seed = st::test_seed(47);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> xyz;
+  for (int i = 0; i < 31; ++i)
+    for (double scale : {1e-6, 1e-8, 1e-8}) xyz.push_back(-5e5 + scale * u(rng));
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  sr::RefineParams params;
+  params.max_steiner = 3000;
+  const sr::RefineResult r = sr::refine(dt, params);
+  std::printf("needle: %llu Steiner points, %llu boundary splits refused at the size floor %g\n",
+              static_cast<unsigned long long>(r.stats.steiner), static_cast<unsigned long long>(r.stats.boundary_below_size_floor),
+              r.stats.size_floor);
+  EXPECT_FALSE(r.budget_exhausted);
+  EXPECT_GT(r.stats.boundary_below_size_floor, 0u);
+  EXPECT_GE(r.stats.boundary_splits_refused, r.stats.boundary_below_size_floor);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+}
+
 // The torus placements' small box budget is the only source of approximate answers
 // (a good feasible point, a wider certified enclosure); without the torus fallback
 // every solve is exact.

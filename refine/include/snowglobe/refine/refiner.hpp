@@ -178,6 +178,9 @@ struct RefineStats {
   // edges (1e-16 after 6,600 insertions) into exact arithmetic at every step.
   double size_floor = 0;
   std::uint64_t below_size_floor = 0;
+  // Boundary splits refused because their point would lie nearer than the size floor to
+  // the split element's vertices (counted in boundary_splits_refused too).
+  std::uint64_t boundary_below_size_floor = 0;
   // Acute input vertices (two input segments at less than 90 degrees), sharp segments
   // (two facets at an interior dihedral angle under 60 degrees), and the Steiner points
   // and boundary splits refused inside their protecting balls (refine()'s contract).
@@ -241,8 +244,10 @@ using EventLog = std::vector<InsertionEvent>;
 // are left as they are (RefineStats::protected_segments). Inputs without small angles
 // (a box) are refined exactly as without the rules.
 // Poor tets whose shortest edge is below RefineStats::size_floor are left as they are
-// (RefineStats::below_size_floor): the bounds are then not met there, and the final
-// quality says so. No benchmark input or bundled surface comes near the floor.
+// (RefineStats::below_size_floor), and a boundary split whose point would be nearer
+// than it to the split element's vertices is refused (boundary_below_size_floor): the
+// bounds are then not met there, and the final quality says so. No benchmark input or
+// bundled surface comes near the floor.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
