@@ -75,8 +75,10 @@ struct UsageError : std::runtime_error {
 // Input points equal to an earlier one are merged into it, and the output files leave
 // them out (the vertices after one are renumbered): say so, with their source lines, so
 // that a user matching input points to output vertices is not misled.
-void print_duplicates(const std::string& input, const core::PointSet& points, const core::Delaunay& dt) {
-  const auto& dups = dt.duplicates();
+// dups: the triangulation's duplicates right after the input went in (refinement adds
+// its own: Steiner points that round onto a vertex, which have no source line).
+void print_duplicates(const std::string& input, const core::PointSet& points,
+                      const std::vector<std::pair<core::VertexId, core::VertexId>>& dups) {
   if (dups.empty()) return;
   std::printf("duplicates  %zu input point%s equal to an earlier one, merged and left out of the output (renumbered after it):",
               dups.size(), dups.size() == 1 ? "" : "s");
@@ -132,7 +134,7 @@ int run_delaunay(const std::vector<std::string>& args) {
   const double tri_s = std::chrono::duration<double>(t2 - t1).count();
   std::printf("input       %s: %zu points\n", input.c_str(), points.size());
   std::printf("vertices    %zu (%zu duplicates skipped)\n", dt.num_vertices(), dt.duplicates().size());
-  print_duplicates(input, points, dt);
+  print_duplicates(input, points, dt.duplicates());
   std::printf("tets        %zu (%zu hull facets)\n", dt.num_finite_tets(), dt.num_ghost_tets());
   std::printf("time        read %.3f s, triangulate %.3f s (%.0f points/s)\n", read_s, tri_s,
               tri_s > 0 ? static_cast<double>(points.size()) / tri_s : 0.0);
@@ -288,6 +290,7 @@ int run_mesh(const std::vector<std::string>& args) {
   } catch (const core::DegenerateInputError& e) {
     throw std::runtime_error(input + ": " + e.what());
   }
+  const auto input_duplicates = dt.duplicates();
   rf::EventLog log;
   rf::RefineResult r;
   try {
@@ -317,7 +320,7 @@ int run_mesh(const std::vector<std::string>& args) {
   if (st.points_put_on_facets)
     std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",
                 static_cast<unsigned long long>(st.points_put_on_facets));
-  print_duplicates(input, points, dt);
+  print_duplicates(input, points, input_duplicates);
   std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g, delta %g\n",
               rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma,
               params.delta);
@@ -339,11 +342,13 @@ int run_mesh(const std::vector<std::string>& args) {
               static_cast<unsigned long long>(st.rejected_outside), static_cast<unsigned long long>(st.rejected_encroaching),
               static_cast<unsigned long long>(st.boundary_splits_refused),
               static_cast<unsigned long long>(st.boundary_points_rounded), static_cast<unsigned long long>(st.unfixable));
-  if (st.below_size_floor)
+  if (st.below_size_floor || st.boundary_below_size_floor)
     std::printf("size floor  %llu poor tets met with a shortest edge below %.3g (2^-40 of the bounding-box diagonal or "
-                "2^-10 of the shortest input edge, at least 256 ulps of the coordinates) left as they are: bounds no "
-                "placement meets drive refinement down a cascade of ever shorter edges\n",
-                static_cast<unsigned long long>(st.below_size_floor), st.size_floor);
+                "2^-10 of the shortest input edge, at least 256 ulps of the coordinates) left as they are, and %llu "
+                "boundary splits refused that would make an edge that short: bounds no placement meets, or boundary "
+                "elements a rounding error apart, drive refinement down a cascade of ever shorter edges\n",
+                static_cast<unsigned long long>(st.below_size_floor), st.size_floor,
+                static_cast<unsigned long long>(st.boundary_below_size_floor));
   if (st.protected_vertices || st.protected_segments)
     std::printf("small angles %llu acute input vertices and %llu sharp segments (facets under 60 degrees) protected, %llu "
                 "Steiner points and splits refused inside their balls (quality is not refined next to them)\n",

@@ -72,6 +72,14 @@ set_tests_properties(cli.mesh_close_picking_region PROPERTIES
 add_test(NAME cli.mesh_sharp_segments COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/wedge45.xyz --max-volume 1e-4 --check)
 set_tests_properties(cli.mesh_sharp_segments PROPERTIES
   PASS_REGULAR_EXPRESSION "and 2 sharp segments \\(facets under 60 degrees\\) protected.*bounds      NOT met: [0-9]+ tets with rho >= 1.4, [0-9]+ with sigma < 0.02, [0-9]+ with volume > 0.0001.*check       valid" LABELS cli)
+# A needle 1e-6 long and 1e-8 thick at 5e5 from the origin (170 ulps across): its
+# segments, a rounding error apart, split each other down to neighbouring doubles
+# without the size floor, and the duplicates refinement met were printed as input
+# lines from past the input's end.
+add_test(NAME cli.mesh_needle COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/needle.xyz --check)
+set_tests_properties(cli.mesh_needle PROPERTIES
+  PASS_REGULAR_EXPRESSION "size floor  [0-9]+ poor tets .* left as they are, and [1-9][0-9]* boundary splits refused.*check       valid"
+  FAIL_REGULAR_EXPRESSION "duplicates" TIMEOUT 60 LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
