@@ -610,7 +610,10 @@ class Engine {
     if (below_floor(std::min(std::hypot(mid[0] - a[0], mid[1] - a[1], mid[2] - a[2]), std::hypot(mid[0] - b[0], mid[1] - b[1], mid[2] - b[2])), k))
       return;
     const VertexId m = insert(mid, Branch::SegmentSplit, 0.0, k[0], Feature{Feature::Segment, static_cast<std::uint32_t>(seg)});
+    // (A split point that is a vertex already: refused, or a tet whose point encroaches
+    // the piece would push the same split again and again, with nothing inserted.)
     if (m != kNone) domain_.split_subsegment(k[0], k[1], m, seg);
+    else refuse(k);
   }
 
   void split_facet(const Key3& k, bool forced) {
@@ -654,7 +657,8 @@ class Engine {
       refuse(k);  // beyond another facet, yet no subsegment to blame: leave it
       return;
     }
-    insert(cc, Branch::FacetSplit, 0.0, k[0], Feature{Feature::Facet, static_cast<std::uint32_t>(facet)});
+    if (insert(cc, Branch::FacetSplit, 0.0, k[0], Feature{Feature::Facet, static_cast<std::uint32_t>(facet)}) == kNone)
+      refuse(k);  // (as a segment's split point that is a vertex already)
   }
 
   void refuse(const Key3& k) {
