@@ -607,8 +607,9 @@ class Engine {
       refuse(k);  // a and b are neighbouring doubles
       return;
     }
-    if (below_floor(std::min(std::hypot(mid[0] - a[0], mid[1] - a[1], mid[2] - a[2]), std::hypot(mid[0] - b[0], mid[1] - b[1], mid[2] - b[2])), k))
-      return;
+    const double to_a = std::hypot(mid[0] - a[0], mid[1] - a[1], mid[2] - a[2]);
+    const double to_b = std::hypot(mid[0] - b[0], mid[1] - b[1], mid[2] - b[2]);
+    if (below_floor(std::min(to_a, to_b), k)) return;
     const VertexId m = insert(mid, Branch::SegmentSplit, 0.0, k[0], Feature{Feature::Segment, static_cast<std::uint32_t>(seg)});
     // (A split point that is a vertex already: refused, or a tet whose point encroaches
     // the piece would push the same split again and again, with nothing inserted.)
@@ -661,8 +662,11 @@ class Engine {
       refuse(k);  // (as a segment's split point that is a vertex already)
   }
 
-  void refuse(const Key3& k) {
-    if (refused_.insert(k).second) ++stats_.boundary_splits_refused;
+  // Whether k was not refused before.
+  bool refuse(const Key3& k) {
+    const bool fresh = refused_.insert(k).second;
+    if (fresh) ++stats_.boundary_splits_refused;
+    return fresh;
   }
 
   // A boundary split whose point would be nearer than the size floor to the element's
@@ -672,8 +676,7 @@ class Engine {
   // tets: 4,000 splits took 1.2 s and 5,000 did not end in 100 s.
   bool below_floor(double edge, const Key3& k) {
     if (!(edge < size_floor_)) return false;
-    if (!refused_.count(k)) ++stats_.boundary_below_size_floor;
-    refuse(k);
+    if (refuse(k)) ++stats_.boundary_below_size_floor;
     return true;
   }
 
