@@ -80,6 +80,20 @@ add_test(NAME cli.mesh_needle COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(cli.mesh_needle PROPERTIES
   PASS_REGULAR_EXPRESSION "size floor  [0-9]+ poor tets .* left as they are, and [1-9][0-9]* boundary splits refused.*check       valid"
   FAIL_REGULAR_EXPRESSION "duplicates" TIMEOUT 60 LABELS cli)
+# A 4 x 4 x 4 grid on a 7.3-wide cube, jittered by up to 1e-6: at --coplanar-tolerance
+# 1e-7 its remaining facets meet 3e-10 degrees from flat along edges whose apexes are far
+# nearer the other plane than the facets' far corners, and the note suggested 1e-12 (a
+# tolerance smaller than the one given, which had not merged them). 1e-6 merges them,
+# and the cube then needs 18 Steiner points.
+add_test(NAME cli.mesh_fold_suggestion COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
+  --coplanar-tolerance 1e-7 --max-steiner 50)
+set_tests_properties(cli.mesh_fold_suggestion PROPERTIES
+  PASS_REGULAR_EXPRESSION "note        two facets meet at [0-9.e+-]+ degrees from flat; if that is rounding, --coplanar-tolerance 1e-06 should merge them"
+  LABELS cli)
+add_test(NAME cli.mesh_fold_merged COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
+  --coplanar-tolerance 1e-6 --check)
+set_tests_properties(cli.mesh_fold_merged PROPERTIES
+  PASS_REGULAR_EXPRESSION "convex hull domain: 8 facets.*bounds      met.*check       valid" TIMEOUT 60 LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)

@@ -25,6 +25,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   subsegments_ = PairTable{};
   near_vertices_ = 0;
   fold_sine_ = INFINITY, fold_distance_ = 0;
+  fold_facets_ = {-1, -1};
   diagonal_ = bounding_diagonal(mesh);
   const double limit = coplanar_tolerance * diagonal_;
   std::vector<TetId> ghosts;
@@ -100,7 +101,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       const auto j = static_cast<std::size_t>(index[h]);
       if (facet_of[j] == facet_of[i] || h < g) continue;
       const VertexId a = v[(k + 1) % 3], b = v[(k + 2) % 3];
-      note_fold(mesh, v, d, a, b);
+      note_fold(mesh, v, d, a, b, facet_of[i], facet_of[j]);
       const auto seg = static_cast<std::uint32_t>(segment_facets_.size());
       segment_facets_.push_back({facet_of[i], facet_of[j]});
       segment_ends_.push_back({a, b});
@@ -110,6 +111,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       subsegments_.set(key(from, b), seg);
     }
   }
+  fold_distance_ = fold_facets_[0] >= 0 ? merge_distance(mesh, fold_facets_[0], fold_facets_[1]) : 0.0;
   protect_acute_vertices(mesh);
   protect_sharp_segments(mesh);
   walk_ = piece_plane_.size() > kWalkFacets;
@@ -313,7 +315,24 @@ void Domain::vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, 
   for (const auto& [t, w] : found) out.push_back(w);
 }
 
-void Domain::note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b) {
+double Domain::merge_distance(const core::Delaunay& mesh, int f, int g) const {
+  // Facets grow from seed pieces in the order of their numbers (group_pieces), taking in
+  // a piece when its corners all lie within the tolerance of the seed's plane: the
+  // earlier facet takes in the later one's pieces once they all lie that near its plane.
+  // The apex across the fold can be far nearer that plane than the facet's far corners
+  // are (a jittered grid's facets met 3e-10 degrees from flat, and a tolerance 1e5 times
+  // the apex's distance left them apart).
+  const UnitPlane plane(facet_plane_[static_cast<std::size_t>(std::min(f, g))]);
+  const int later = std::max(f, g);
+  double far = 0;
+  for (VertexId v = 0; v < input_facets_.size(); ++v) {
+    const auto& fs = input_facets_[v];
+    if (std::find(fs.begin(), fs.end(), later) != fs.end()) far = std::max(far, plane.distance(mesh.point(v)));
+  }
+  return far;
+}
+
+void Domain::note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b, int f, int g) {
   // The sine of the angle between the two triangles' planes at ab: d's distance from the
   // plane of tri over its distance from the line ab.
   Plane pl;
@@ -326,7 +345,7 @@ void Domain::note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId
   const double line = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
   if (!(line > 0)) return;
   const double sine = off / line;
-  if (sine < fold_sine_) fold_sine_ = sine, fold_distance_ = off;
+  if (sine < fold_sine_) fold_sine_ = sine, fold_facets_ = {f, g};
 }
 
 void Domain::protect_acute_vertices(const core::Delaunay& mesh) {

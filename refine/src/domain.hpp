@@ -259,9 +259,10 @@ class Domain {
   std::size_t num_near_vertices() const { return near_vertices_; }
   // The hull edge between two facets where they come closest to coplanar: the sine of
   // the angle between its two hull triangles (infinity without such an edge), and the
-  // distance of one triangle's apex from the other's plane relative to the bounding-box
-  // diagonal (what a coplanarity tolerance must exceed to merge them). A diagnostic:
-  // rounded input shows as a tiny angle.
+  // distance, relative to the bounding-box diagonal, within which the vertices of the
+  // later-grown of the two facets all lie of the other's plane (what a coplanarity
+  // tolerance must exceed to merge them). A diagnostic: rounded input shows as a tiny
+  // angle. O(1).
   double fold_sine() const { return fold_sine_; }
   double fold_distance() const { return diagonal_ > 0 ? fold_distance_ / diagonal_ : 0.0; }
   double diagonal() const { return diagonal_; }  // of the input's bounding box
@@ -303,7 +304,11 @@ class Domain {
   void attach_near_vertices(const core::Delaunay& mesh, double limit);
   // Hull triangle tri and the apex d of its neighbour across hull edge ab (between two
   // facets): keeps the smallest fold (fold_sine).
-  void note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b);
+  void note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b, int f, int g);
+  // The distance within which all vertices of the later of facets f and g lie of the
+  // earlier one's plane.
+  double merge_distance(const core::Delaunay& mesh, int f, int g) const;
+  std::array<int, 2> fold_facets_ = {-1, -1};  // the two facets at the fold_sine edge
   // The vertices on facets f and g within limit of the line of hull edge ab and strictly
   // between a and b, in order from a: the subsegments of ab run through them.
   void vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,

@@ -157,8 +157,9 @@ struct RefineStats {
   // (interior points a rounding error inside the hull among them), put on it.
   std::uint64_t points_put_on_facets = 0;
   // Where two facets left apart come closest to coplanar: the sine of the angle between
-  // the hull triangles at that hull edge (infinity without one), and one's apex distance
-  // from the other's plane relative to the bounding-box diagonal. A tiny angle says the
+  // the hull triangles at that hull edge (infinity without one), and the distance,
+  // relative to the bounding-box diagonal, within which the vertices of one of the two
+  // facets (the one grown later) all lie of the other's plane. A tiny angle says the
   // input was rounded coarsely (6 digits leave a rotated box's faces 1e-6 from planar),
   // and a tolerance above that distance merges them.
   double fold_sine = std::numeric_limits<double>::infinity(), fold_distance = 0;
