@@ -558,7 +558,11 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   // gathered. The problem then holds the tet's vertices, the balls and those
   // constraints -- still a problem the solver finds empty -- and the full gathering
   // would have flagged it too (the tet is a member, and emptiness only accumulates).
-  if (boundary) {
+  // (A subsegment has two boundary vertices: a tet with fewer has no such constraint.)
+  int on_boundary = 0;
+  if (boundary)
+    for (VertexId v : t.v) on_boundary += boundary->on_boundary(v);
+  if (on_boundary >= 2) {
     std::vector<VertexId> own(t.v.begin(), t.v.end());
     std::sort(own.begin(), own.end());
     std::vector<std::pair<std::array<VertexId, 3>, std::array<TetId, 2>>> own_faces;
