@@ -80,7 +80,7 @@ add_test(NAME cli.mesh_needle COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(cli.mesh_needle PROPERTIES
   PASS_REGULAR_EXPRESSION "size floor  [0-9]+ poor tets .* left as they are, and [1-9][0-9]* boundary splits refused.*check       valid"
   FAIL_REGULAR_EXPRESSION "duplicates" TIMEOUT 60 LABELS cli)
-# A 4 x 4 x 4 grid on a 7.3-wide cube, jittered by up to 1e-6: at --coplanar-tolerance
+# A unit 4 x 4 x 4 grid jittered by up to 1e-6, scaled by 7.3: at --coplanar-tolerance
 # 1e-7 its remaining facets meet 3e-10 degrees from flat along edges whose apexes are far
 # nearer the other plane than the facets' far corners, and the note suggested 1e-12 (a
 # tolerance smaller than the one given, which had not merged them). 1e-6 merges them,

@@ -279,6 +279,7 @@ class Domain {
   PairTable subsegments_;
   std::size_t near_vertices_ = 0;
   double fold_sine_ = INFINITY, fold_distance_ = 0, diagonal_ = 0;
+  std::array<int, 2> fold_facets_ = {-1, -1};  // the two facets at the fold_sine edge
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do
   // to the mesh's own hull. (Counted in pieces, the planes the plain test runs over.)
@@ -308,7 +309,6 @@ class Domain {
   // The distance within which all vertices of the later of facets f and g lie of the
   // earlier one's plane.
   double merge_distance(const core::Delaunay& mesh, int f, int g) const;
-  std::array<int, 2> fold_facets_ = {-1, -1};  // the two facets at the fold_sine edge
   // The vertices on facets f and g within limit of the line of hull edge ab and strictly
   // between a and b, in order from a: the subsegments of ab run through them.
   void vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,
