@@ -1292,9 +1292,10 @@ TEST(Refiner, SharpSegmentsEndRefinement) {
 // A needle 1e-6 long and 1e-8 thick at 5e5 from the origin, where a double's ulp is
 // 6e-11: its hull segments lie a rounding error apart and encroach each other, and
 // without the size floor on boundary splits they split each other down to neighbouring
-// doubles, each split's cavity thousands of tets (3,000 splits used up this budget; 5,000
-// took over 100 s). Now the splits stop at the floor and refinement ends, the tets there
-// left as they are.
+// doubles, each split's cavity thousands of tets (this needle used up the budget of
+// 3,000; a fuzzed one like it took 1.2 s for 4,000 splits and did not reach 5,000 in
+// 100 s). Now the splits stop at the floor and refinement ends, the tets there left as
+// they are.
 TEST(Refiner, BoundarySplitsStopAtTheSizeFloor) {
   const std::uint64_t seed = st::test_seed(47);
   std::mt19937_64 rng(seed);
