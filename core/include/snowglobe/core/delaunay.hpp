@@ -149,6 +149,8 @@ class Delaunay : public TetMesh {
   // O(n) per operation: for tests and for hunting a bug, not for production runs.
   void set_debug_checks(bool on) noexcept { debug_checks_ = on; }
   // Every duplicate seen so far, as (rejected vertex id, vertex at the same position).
+  // Later insertions add theirs (refinement's Steiner points that round onto a vertex,
+  // with ids past the input's): copy it after inserting the input to report the input's.
   const std::vector<std::pair<VertexId, VertexId>>& duplicates() const noexcept { return duplicates_; }
 
  private:
