@@ -309,13 +309,21 @@ int run_mesh(const std::vector<std::string>& args) {
     std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g)",
                 static_cast<unsigned long long>(st.facet_pieces), params.coplanar_tolerance);
   std::printf("\n");
-  if (st.fold_sine < 1e-4) {
+  if (st.flat_folds > 0) {
     // Facets this close to coplanar are rounded input more often than geometry, and their
     // fold is a segment that small angles and flat tets gather at: say what merges them.
     const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
-    std::printf("note        two facets meet at %.2g degrees from flat; if that is rounding, --coplanar-tolerance %g "
-                "should merge them\n",
-                std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi, suggest);
+    const double flattest = std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi;
+    if (st.flat_folds == 1)
+      std::printf("note        two facets meet at %.2g degrees from flat", flattest);
+    else
+      std::printf("note        %llu pairs of facets meet within 0.0057 degrees of flat (the flattest at %.2g)",
+                  static_cast<unsigned long long>(st.flat_folds), flattest);
+    if (suggest < st.fold_width)
+      std::printf("; if that is rounding, --coplanar-tolerance %g should merge them\n", suggest);
+    else  // a tolerance that merges them flattens the hull
+      std::printf("; the hull is only %.2g of its diagonal thick across them: a thin domain's, not rounding\n",
+                  st.fold_width);
   }
   if (st.points_put_on_facets)
     std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",

@@ -80,20 +80,48 @@ add_test(NAME cli.mesh_needle COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(cli.mesh_needle PROPERTIES
   PASS_REGULAR_EXPRESSION "size floor  [0-9]+ poor tets .* left as they are, and [1-9][0-9]* boundary splits refused.*check       valid"
   FAIL_REGULAR_EXPRESSION "duplicates" TIMEOUT 60 LABELS cli)
-# A unit 4 x 4 x 4 grid jittered by up to 1e-6, scaled by 7.3: at --coplanar-tolerance
-# 1e-7 its remaining facets meet 3e-10 degrees from flat along edges whose apexes are far
-# nearer the other plane than the facets' far corners, and the note suggested 1e-12 (a
-# tolerance smaller than the one given, which had not merged them). 1e-6 merges them,
-# and the cube then needs 18 Steiner points.
+# A unit 4 x 4 x 4 grid jittered by up to 1e-6, scaled by 7.3. At the default tolerance
+# 29 pairs of its facets meet nearly flat. The note used to name the tolerance that merges
+# the flattest pair only (1e-7), which left 24 pairs apart; before that it named 1e-12 at
+# 1e-7, a tolerance smaller than the one given. 1e-6 merges them all but two pairs, and
+# the cube then needs 18 Steiner points. (A ';' in a CMake string splits it into two
+# expressions, either of which passes: '.' stands in for it.)
 add_test(NAME cli.mesh_fold_suggestion COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
-  --coplanar-tolerance 1e-7 --max-steiner 50)
+  --max-steiner 50)
 set_tests_properties(cli.mesh_fold_suggestion PROPERTIES
-  PASS_REGULAR_EXPRESSION "note        two facets meet at [0-9.e+-]+ degrees from flat; if that is rounding, --coplanar-tolerance 1e-06 should merge them"
+  PASS_REGULAR_EXPRESSION "note        29 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). if that is rounding, --coplanar-tolerance 1e-06 should merge them"
   LABELS cli)
 add_test(NAME cli.mesh_fold_merged COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
   --coplanar-tolerance 1e-6 --check)
 set_tests_properties(cli.mesh_fold_merged PROPERTIES
   PASS_REGULAR_EXPRESSION "convex hull domain: 8 facets.*bounds      met.*check       valid" TIMEOUT 60 LABELS cli)
+# A 3 x 3 x 3 grid jittered by 1e-6 of its side (1,000, at -5e5; fuzzing, 2026-12-23). At
+# 1e-5 its hull is the cube's 6 faces, but a sliver hull triangle of nearly collinear
+# points along an edge, taken in by one face, lay nearly in the next face's plane: the
+# note said two facets met 4e-5 degrees from flat and that a tolerance of 1 would merge
+# them. The default tolerance's note names 1e-6, which lets refinement end.
+add_test(NAME cli.mesh_fold_faces_at_right_angles COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
+  --coplanar-tolerance 1e-5 --check)
+set_tests_properties(cli.mesh_fold_faces_at_right_angles PROPERTIES
+  PASS_REGULAR_EXPRESSION "convex hull domain: 6 facets.*bounds      met.*check       valid"
+  FAIL_REGULAR_EXPRESSION "note  " TIMEOUT 60 LABELS cli)
+add_test(NAME cli.mesh_fold_far_suggestion COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
+  --max-steiner 50)
+set_tests_properties(cli.mesh_fold_far_suggestion PROPERTIES
+  PASS_REGULAR_EXPRESSION "--coplanar-tolerance 1e-06 should merge them" LABELS cli)
+add_test(NAME cli.mesh_fold_far_merged COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
+  --coplanar-tolerance 1e-6 --check)
+set_tests_properties(cli.mesh_fold_far_merged PROPERTIES
+  PASS_REGULAR_EXPRESSION "bounds      met.*check       valid" TIMEOUT 60 LABELS cli)
+# 20 random points in a 6.8 x 6.7 x 7e-5 slab (fuzzing): its top and bottom facets meet
+# nearly flat because the slab is thin, and a tolerance that merged them would flatten
+# the hull (refinement then stops on a flat hull): the note says so instead of
+# suggesting one.
+add_test(NAME cli.mesh_fold_thin_slab COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/thin_slab.xyz
+  --max-steiner 50)
+set_tests_properties(cli.mesh_fold_thin_slab PROPERTIES
+  PASS_REGULAR_EXPRESSION "note        18 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). the hull is only [0-9.e+-]+ of its diagonal thick across them: a thin domain's, not rounding"
+  FAIL_REGULAR_EXPRESSION "should merge" LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)

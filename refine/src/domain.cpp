@@ -24,8 +24,8 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   segment_facets_.clear();
   subsegments_ = PairTable{};
   near_vertices_ = 0;
-  fold_sine_ = INFINITY, fold_distance_ = 0;
-  fold_facets_ = {-1, -1};
+  fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY;
+  flat_folds_ = 0;
   diagonal_ = bounding_diagonal(mesh);
   const double limit = coplanar_tolerance * diagonal_;
   std::vector<TetId> ghosts;
@@ -101,7 +101,6 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       const auto j = static_cast<std::size_t>(index[h]);
       if (facet_of[j] == facet_of[i] || h < g) continue;
       const VertexId a = v[(k + 1) % 3], b = v[(k + 2) % 3];
-      note_fold(mesh, v, d, a, b, facet_of[i], facet_of[j]);
       const auto seg = static_cast<std::uint32_t>(segment_facets_.size());
       segment_facets_.push_back({facet_of[i], facet_of[j]});
       segment_ends_.push_back({a, b});
@@ -111,7 +110,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
       subsegments_.set(key(from, b), seg);
     }
   }
-  fold_distance_ = fold_facets_[0] >= 0 ? merge_distance(mesh, fold_facets_[0], fold_facets_[1]) : 0.0;
+  note_folds(mesh, ghosts, facet_of);
   protect_acute_vertices(mesh);
   protect_sharp_segments(mesh);
   walk_ = piece_plane_.size() > kWalkFacets;
@@ -315,37 +314,67 @@ void Domain::vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, 
   for (const auto& [t, w] : found) out.push_back(w);
 }
 
-double Domain::merge_distance(const core::Delaunay& mesh, int f, int g) const {
+void Domain::note_folds(const core::Delaunay& mesh, const std::vector<TetId>& ghosts, const std::vector<int>& facet_of) {
+  // The angle between two facets is read off their vector areas (their hull triangles'
+  // cross products summed; the hull turns them all outwards), which their large
+  // triangles decide. A hull triangle's own plane can be a rounding error's: a sliver of
+  // nearly collinear points along a box's edge, taken in by the top face, lay nearly in
+  // the side face's plane, and the two faces were said to meet 4e-5 degrees from flat.
+  const std::size_t nf = facet_plane_.size();
+  std::vector<std::array<double, 3>> area(nf, {0.0, 0.0, 0.0});
+  for (std::size_t i = 0; i < ghosts.size(); ++i) {
+    const VertexId* v = mesh.vertices(ghosts[i]);
+    const double *a = mesh.point(v[0]), *b = mesh.point(v[1]), *c = mesh.point(v[2]);
+    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    auto& n = area[static_cast<std::size_t>(facet_of[i])];
+    n[0] += u[1] * w[2] - u[2] * w[1], n[1] += u[2] * w[0] - u[0] * w[2], n[2] += u[0] * w[1] - u[1] * w[0];
+  }
+  std::vector<std::array<int, 2>> pairs = segment_facets_;
+  for (auto& p : pairs)
+    if (p[0] > p[1]) std::swap(p[0], p[1]);
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  std::vector<std::vector<VertexId>> on_facet(nf);  // input vertices by facet
+  for (VertexId v = 0; v < input_facets_.size(); ++v)
+    for (int f : input_facets_[v]) on_facet[static_cast<std::size_t>(f)].push_back(v);
   // Facets grow from seed pieces in the order of their numbers (group_pieces), taking in
   // a piece when its corners all lie within the tolerance of the seed's plane: the
   // earlier facet takes in the later one's pieces once they all lie that near its plane.
-  // The apex across the fold can be far nearer that plane than the facet's far corners
-  // are (a jittered grid's facets met 3e-10 degrees from flat, and a tolerance 1e5 times
-  // the apex's distance left them apart).
-  const UnitPlane plane(facet_plane_[static_cast<std::size_t>(std::min(f, g))]);
-  const int later = std::max(f, g);
-  double far = 0;
-  for (VertexId v = 0; v < input_facets_.size(); ++v) {
-    const auto& fs = input_facets_[v];
-    if (std::find(fs.begin(), fs.end(), later) != fs.end()) far = std::max(far, plane.distance(mesh.point(v)));
+  // (The apex across the fold can be far nearer that plane than the facet's far corners
+  // are: a jittered grid's facets met 3e-10 degrees from flat, and a tolerance 1e5 times
+  // the apex's distance left them apart.)
+  auto merge_distance = [&](int f, int g) {
+    const UnitPlane plane(facet_plane_[static_cast<std::size_t>(std::min(f, g))]);
+    double far = 0;
+    for (VertexId v : on_facet[static_cast<std::size_t>(std::max(f, g))]) far = std::max(far, plane.distance(mesh.point(v)));
+    return far;
+  };
+  // The hull's width across a facet's plane: the farthest hull vertex from it (the hull
+  // lies on one side). Asked of a few facets only: a surface sample's hull has thousands.
+  std::vector<int> widths_of;
+  auto width_across = [&](int f) {
+    const UnitPlane plane(facet_plane_[static_cast<std::size_t>(f)]);
+    double far = 0;
+    for (VertexId v = 0; v < input_facets_.size(); ++v)
+      if (!input_facets_[v].empty()) far = std::max(far, plane.distance(mesh.point(v)));
+    return far;
+  };
+  for (const auto& [f, g] : pairs) {
+    const auto& m = area[static_cast<std::size_t>(f)];
+    const auto& n = area[static_cast<std::size_t>(g)];
+    const double c[3] = {m[1] * n[2] - m[2] * n[1], m[2] * n[0] - m[0] * n[2], m[0] * n[1] - m[1] * n[0]};
+    const double lengths = std::hypot(m[0], m[1], m[2]) * std::hypot(n[0], n[1], n[2]);
+    if (!(lengths > 0)) continue;
+    const double sine = std::hypot(c[0], c[1], c[2]) / lengths;
+    fold_sine_ = std::min(fold_sine_, sine);
+    if (!(sine < kFlatFoldSine)) continue;
+    ++flat_folds_;
+    fold_distance_ = std::max(fold_distance_, merge_distance(f, g));
+    if (widths_of.size() < kFoldWidths && std::find(widths_of.begin(), widths_of.end(), f) == widths_of.end()) {
+      widths_of.push_back(f);
+      fold_width_ = std::min(fold_width_, width_across(f));
+    }
   }
-  return far;
-}
-
-void Domain::note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b, int f, int g) {
-  // The sine of the angle between the two triangles' planes at ab: d's distance from the
-  // plane of tri over its distance from the line ab.
-  Plane pl;
-  for (std::size_t i = 0; i < 3; ++i)
-    for (std::size_t k = 0; k < 3; ++k) pl[i][k] = mesh.point(tri[i])[k];
-  const double off = UnitPlane(pl).distance(mesh.point(d));
-  const double *pa = mesh.point(a), *pb = mesh.point(b), *pd = mesh.point(d);
-  const double e[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]}, r[3] = {pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]};
-  const double c[3] = {e[1] * r[2] - e[2] * r[1], e[2] * r[0] - e[0] * r[2], e[0] * r[1] - e[1] * r[0]};
-  const double line = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-  if (!(line > 0)) return;
-  const double sine = off / line;
-  if (sine < fold_sine_) fold_sine_ = sine, fold_facets_ = {f, g};
 }
 
 void Domain::protect_acute_vertices(const core::Delaunay& mesh) {

@@ -257,14 +257,21 @@ class Domain {
   // Input vertices that attach_near_vertices put on a further facet (interior ones onto
   // the boundary).
   std::size_t num_near_vertices() const { return near_vertices_; }
-  // The hull edge between two facets where they come closest to coplanar: the sine of
-  // the angle between its two hull triangles (infinity without such an edge), and the
-  // distance, relative to the bounding-box diagonal, within which the vertices of the
-  // later-grown of the two facets all lie of the other's plane (what a coplanarity
-  // tolerance must exceed to merge them). A diagnostic: rounded input shows as a tiny
-  // angle. O(1).
+  // Of the pairs of facets that share a hull edge: the sine of the angle between the
+  // flattest pair (infinity without one), how many pairs meet flatter than
+  // kFlatFoldSine, and the distance, relative to the bounding-box diagonal, that a
+  // coplanarity tolerance must exceed to merge each of those (within which the vertices
+  // of the later-grown facet of each pair all lie of the other's plane; 0 without such
+  // pairs). A diagnostic: rounded input shows as a tiny angle. fold_width: the hull's
+  // width across the plane of one of those pairs' earlier facets, the least of the first
+  // kFoldWidths such facets' (relative; infinity without flat pairs). A tolerance that
+  // reaches it would flatten the hull: the folds are a thin domain's, not rounding. O(1).
+  static constexpr double kFlatFoldSine = 1e-4;
+  static constexpr std::size_t kFoldWidths = 32;
   double fold_sine() const { return fold_sine_; }
+  std::size_t flat_folds() const { return flat_folds_; }
   double fold_distance() const { return diagonal_ > 0 ? fold_distance_ / diagonal_ : 0.0; }
+  double fold_width() const { return diagonal_ > 0 ? fold_width_ / diagonal_ : INFINITY; }
   double diagonal() const { return diagonal_; }  // of the input's bounding box
 
  private:
@@ -278,8 +285,8 @@ class Domain {
   std::vector<int> piece_facet_;
   PairTable subsegments_;
   std::size_t near_vertices_ = 0;
-  double fold_sine_ = INFINITY, fold_distance_ = 0, diagonal_ = 0;
-  std::array<int, 2> fold_facets_ = {-1, -1};  // the two facets at the fold_sine edge
+  double fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY, diagonal_ = 0;
+  std::size_t flat_folds_ = 0;
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do
   // to the mesh's own hull. (Counted in pieces, the planes the plain test runs over.)
@@ -303,12 +310,9 @@ class Domain {
   // meant for a face or an edge (a grid on a rotated box's faces) a hair inside the
   // hull or off its hull triangles' planes.
   void attach_near_vertices(const core::Delaunay& mesh, double limit);
-  // Hull triangle tri and the apex d of its neighbour across hull edge ab (between two
-  // facets): keeps the smallest fold (fold_sine).
-  void note_fold(const core::Delaunay& mesh, const VertexId* tri, VertexId d, VertexId a, VertexId b, int f, int g);
-  // The distance within which all vertices of the later of facets f and g lie of the
-  // earlier one's plane.
-  double merge_distance(const core::Delaunay& mesh, int f, int g) const;
+  // The fold diagnostic (fold_sine), from the facets (facet_of: each hull triangle's, in
+  // ghosts' order) and segment_facets_.
+  void note_folds(const core::Delaunay& mesh, const std::vector<TetId>& ghosts, const std::vector<int>& facet_of);
   // The vertices on facets f and g within limit of the line of hull edge ab and strictly
   // between a and b, in order from a: the subsegments of ab run through them.
   void vertices_along(const core::Delaunay& mesh, VertexId a, VertexId b, int f, int g, double limit,

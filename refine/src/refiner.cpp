@@ -191,6 +191,8 @@ class Engine {
     stats_.points_put_on_facets = domain_.num_near_vertices();
     stats_.fold_sine = domain_.fold_sine();
     stats_.fold_distance = domain_.fold_distance();
+    stats_.flat_folds = domain_.flat_folds();
+    stats_.fold_width = domain_.fold_width();
     {
       // (RefineStats::size_floor.) The last term is the coordinates' precision: 256 ulps
       // of the largest magnitude, where a domain far from the origin (a unit cube at

@@ -309,6 +309,8 @@ TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
   // at right angles.
   EXPECT_LT(exact.fold_sine(), 1e-12);
   EXPECT_GT(merged.fold_sine(), 0.999);
+  EXPECT_EQ(merged.flat_folds(), 0u);
+  EXPECT_EQ(merged.fold_distance(), 0.0);
   // Rounded to 6 digits, as many input files are, the faces are 1e-7 from planar: the
   // default tolerance keeps the folds, and the fold diagnostic names a tolerance that
   // merges them.
@@ -325,6 +327,10 @@ TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
   std::printf("6 digits: %zu facets, fold sine %.2g, distance %.2g\n", kept.num_facets(), kept.fold_sine(), kept.fold_distance());
   ASSERT_GT(kept.num_facets(), 6u);
   EXPECT_LT(kept.fold_sine(), 1e-4);
+  EXPECT_GT(kept.flat_folds(), 0u);
+  // The box is 0.02 thick, 4e4 times the distance that merges its folds: they are
+  // rounding, and merging them leaves it a box.
+  EXPECT_GT(kept.fold_width(), 1e4 * kept.fold_distance());
   snowglobe::refine::detail::Domain suggested;
   suggested.init(dc, 10 * kept.fold_distance());
   EXPECT_EQ(suggested.num_facets(), 6u);

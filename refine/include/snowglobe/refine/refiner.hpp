@@ -156,13 +156,19 @@ struct RefineStats {
   // Input points within the coplanarity tolerance of a facet they were not a vertex of
   // (interior points a rounding error inside the hull among them), put on it.
   std::uint64_t points_put_on_facets = 0;
-  // Where two facets left apart come closest to coplanar: the sine of the angle between
-  // the hull triangles at that hull edge (infinity without one), and the distance,
-  // relative to the bounding-box diagonal, within which the vertices of one of the two
-  // facets (the one grown later) all lie of the other's plane. A tiny angle says the
-  // input was rounded coarsely (6 digits leave a rotated box's faces 1e-6 from planar),
-  // and a tolerance above that distance merges them.
+  // How close to coplanar facets left apart come, over the pairs that share a hull edge:
+  // the sine of the angle between the flattest pair (infinity without one; each facet's
+  // normal is its vector area), how many pairs meet at a sine below 1e-4 (0.0057
+  // degrees), and the distance, relative to the bounding-box diagonal, that a
+  // coplanarity tolerance must exceed to merge each of those pairs (within which the
+  // vertices of the later-grown facet all lie of the other's plane; 0 without such
+  // pairs). A tiny angle says the input was rounded coarsely (6 digits leave a rotated
+  // box's faces 1e-6 from planar), unless the hull is that thin: fold_width is its width
+  // across one of those facets (relative; infinity without flat pairs), and a tolerance
+  // that reaches it would flatten the hull.
   double fold_sine = std::numeric_limits<double>::infinity(), fold_distance = 0;
+  double fold_width = std::numeric_limits<double>::infinity();
+  std::uint64_t flat_folds = 0;
   std::uint64_t tets_processed = 0, stale_entries = 0;
   std::uint64_t rejected_outside = 0, rejected_encroaching = 0;  // Steiner points rejected
   // The same rejections by the branch that proposed the point: where a strategy's own
