@@ -113,14 +113,15 @@ add_test(NAME cli.mesh_fold_far_merged COMMAND snowglobe_cli mesh ${CMAKE_CURREN
   --coplanar-tolerance 1e-6 --check)
 set_tests_properties(cli.mesh_fold_far_merged PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met.*check       valid" TIMEOUT 60 LABELS cli)
-# 20 random points in a 6.8 x 6.7 x 7e-5 slab (fuzzing): its top and bottom facets meet
-# nearly flat because the slab is thin, and a tolerance that merged them would flatten
-# the hull (refinement then stops on a flat hull): the note says so instead of
-# suggesting one.
+# 20 random points in a 6.8 x 6.7 x 7e-5 slab (fuzzing): the facets of its top (and of
+# its bottom) meet nearly flat because the slab is thin, and a tolerance that merged them
+# would flatten the hull (refinement then stops on a flat hull): the note says so
+# instead of suggesting one. Where a top facet meets a bottom one the hull is a knife
+# edge, not flat: 15 pairs, not 18.
 add_test(NAME cli.mesh_fold_thin_slab COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/thin_slab.xyz
   --max-steiner 50)
 set_tests_properties(cli.mesh_fold_thin_slab PROPERTIES
-  PASS_REGULAR_EXPRESSION "note        18 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). the hull is only [0-9.e+-]+ of its diagonal thick across them: a thin domain's, not rounding"
+  PASS_REGULAR_EXPRESSION "note        15 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). the hull is only [0-9.e+-]+ of its diagonal thick across them: a thin domain's, not rounding"
   FAIL_REGULAR_EXPRESSION "should merge" LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES

@@ -365,7 +365,9 @@ void Domain::note_folds(const core::Delaunay& mesh, const std::vector<TetId>& gh
     const double c[3] = {m[1] * n[2] - m[2] * n[1], m[2] * n[0] - m[0] * n[2], m[0] * n[1] - m[1] * n[0]};
     const double lengths = std::hypot(m[0], m[1], m[2]) * std::hypot(n[0], n[1], n[2]);
     if (!(lengths > 0)) continue;
-    const double sine = std::hypot(c[0], c[1], c[2]) / lengths;
+    // Normals turned apart (a knife edge, nearly 0 degrees inside the hull) are as far from flat as can be.
+    const bool apart = m[0] * n[0] + m[1] * n[1] + m[2] * n[2] < 0;
+    const double sine = apart ? 1.0 : std::hypot(c[0], c[1], c[2]) / lengths;
     fold_sine_ = std::min(fold_sine_, sine);
     if (!(sine < kFlatFoldSine)) continue;
     ++flat_folds_;
