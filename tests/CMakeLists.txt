@@ -123,6 +123,15 @@ add_test(NAME cli.mesh_fold_thin_slab COMMAND snowglobe_cli mesh ${CMAKE_CURRENT
 set_tests_properties(cli.mesh_fold_thin_slab PROPERTIES
   PASS_REGULAR_EXPRESSION "note        15 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). the hull is only [0-9.e+-]+ of its diagonal thick across them: a thin domain's, not rounding"
   FAIL_REGULAR_EXPRESSION "should merge" LABELS cli)
+# Two clusters of 8 points 1,000 apart (fuzzing, 2026-12-23). Without the boundary's
+# constraints the placement's member search went through the flat boundary tets, whose
+# circumballs take exact arithmetic and meet everything: 1,000 insertions took 10.7 s and
+# 3,000 took 99 s. Now all 3,700 take 0.3 s (the timeout guards against the old
+# behaviour; it is no speed target).
+add_test(NAME cli.mesh_no_boundary_constraints_flat_tets COMMAND snowglobe_cli mesh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/two_clusters.xyz --no-boundary-constraints --check)
+set_tests_properties(cli.mesh_no_boundary_constraints_flat_tets PROPERTIES
+  PASS_REGULAR_EXPRESSION "check       valid" TIMEOUT 60 LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)

@@ -238,9 +238,11 @@ class PlacementBuilder {
  public:
   // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
   // widest: facets whose region misses the search region even then are dropped here).
-  // cache: the engine's circumballs (StrategyContext::circumballs), or null.
+  // cache: the engine's circumballs (StrategyContext::circumballs), or null. boundary:
+  // the domain (the member search leaves its flat boundary tets out), or null; constrain:
+  // whether the problem also holds the boundary's constraints (needs boundary).
   PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
+                   PlacementObjective objective, const BoundaryView* boundary, bool constrain, double sigma_cap,
                    const std::vector<CachedCircumball>* cache);
   // The problem for this sigma_bar, at most sigma_cap (empty when the tet has no picking
   // region, or no snow globe and the torus fallback is off). Copies the gathered base and
@@ -387,8 +389,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     bool torus = false, no_problem = false, empty = false;
     // (Every sigma it asks for is sigma_bar or less: relaxations halve it, and 0 stands
     // for sigma_bar.)
-    const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.params.boundary_constraints ? ctx.boundary : nullptr,
-                                   sigma_bar, ctx.circumballs);
+    const PlacementBuilder builder(ctx.mesh, ctx.params, t, objective_, ctx.boundary,
+                                   ctx.boundary && ctx.params.boundary_constraints, sigma_bar, ctx.circumballs);
     const solver::SolverOptions options = placement_solver_options();
     // The optimum of one placement problem, or nothing (no problem, or an empty region).
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
@@ -486,7 +488,7 @@ solver::SolverOptions placement_solver_options() {
 }
 
 PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParams& params, const PoorTet& t,
-                                   PlacementObjective objective, const BoundaryView* boundary, double sigma_cap,
+                                   PlacementObjective objective, const BoundaryView* boundary, bool constrain, double sigma_cap,
                                    const std::vector<CachedCircumball>* cache)
     : params_(params), objective_(objective), sigma_cap_(sigma_cap) {
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
@@ -560,7 +562,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   // would have flagged it too (the tet is a member, and emptiness only accumulates).
   // (A subsegment has two boundary vertices: a tet with fewer has no such constraint.)
   int on_boundary = 0;
-  if (boundary)
+  if (constrain)
     for (VertexId v : t.v) on_boundary += boundary->on_boundary(v);
   if (on_boundary >= 2) {
     std::vector<VertexId> own(t.v.begin(), t.v.end());
@@ -654,6 +656,8 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       // everything, and the search then crossed every flat tet of a facet (about 350 of
       // 380 members on the hull of a mechanical part). Their vertices belong to the
       // domain tets beside them too. (Tested first: their circumballs are not needed.)
+      // Without the boundary's constraints too: a rotated box's flat tets, each circumball
+      // computed in exact arithmetic, took 99 s for 3,000 points.
       if (boundary && !cached_in_domain(u, b)) continue;
       if (!ensure_ball(u, b).valid) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))
@@ -717,7 +721,7 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     return any_meets && !all_contain;
   };
   add_sites_and_balls(site);
-  if (boundary) {
+  if (constrain) {
     empty_ = add_boundary_constraints(mesh, *boundary, members, faces, in_domain, pick, globe, base_, region_);
   }
   if (empty_) return;  // no forbidden region can matter
@@ -821,7 +825,7 @@ std::optional<PlacementProblem> placement_problem(const core::Delaunay& mesh, co
                                                   const PoorTet& t, PlacementObjective objective,
                                                   double sigma_bar, bool forbid, std::size_t max_facets,
                                                   const BoundaryView* boundary) {
-  return PlacementBuilder(mesh, params, t, objective, boundary, std::max(sigma_bar, params.sigma_bar), nullptr)
+  return PlacementBuilder(mesh, params, t, objective, boundary, boundary != nullptr, std::max(sigma_bar, params.sigma_bar), nullptr)
       .problem(sigma_bar, forbid, max_facets);
 }
 
