@@ -258,14 +258,15 @@ class Domain {
   // the boundary).
   std::size_t num_near_vertices() const { return near_vertices_; }
   // Of the pairs of facets that share a hull edge: the sine of the angle between the
-  // flattest pair (infinity without one), how many pairs meet flatter than
-  // kFlatFoldSine, and the distance, relative to the bounding-box diagonal, that a
-  // coplanarity tolerance must exceed to merge each of those (within which the vertices
-  // of the later-grown facet of each pair all lie of the other's plane; 0 without such
-  // pairs). A diagnostic: rounded input shows as a tiny angle. fold_width: the hull's
-  // width across the plane of one of those pairs' earlier facets, the least of the first
-  // kFoldWidths such facets' (relative; infinity without flat pairs). A tolerance that
-  // reaches it would flatten the hull: the folds are a thin domain's, not rounding. O(1).
+  // flattest pair's vector areas (infinity without a pair; 1 for areas turned apart, a
+  // knife edge), how many pairs meet flatter than kFlatFoldSine, and the distance,
+  // relative to the bounding-box diagonal, that a coplanarity tolerance must exceed to
+  // merge each of those (within which the vertices of the later-grown facet of each pair
+  // all lie of the other's plane; 0 without such pairs). A diagnostic: rounded input
+  // shows as a tiny angle. fold_width: the hull's width across the plane of one of those
+  // pairs' earlier facets, the least of the first kFoldWidths such facets' (relative;
+  // infinity without flat pairs). A tolerance that reaches it would flatten the hull:
+  // the folds are a thin domain's, not rounding. O(1).
   static constexpr double kFlatFoldSine = 1e-4;
   static constexpr std::size_t kFoldWidths = 32;
   double fold_sine() const { return fold_sine_; }
