@@ -96,8 +96,7 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
     const TetId g = ghosts[i];
     const VertexId* v = mesh.vertices(g);
     for (int k = 0; k < 3; ++k) {
-      VertexId d = core::kNone;
-      const TetId h = apex_across(g, k, d);
+      const TetId h = core::tet_of(mesh.neighbors(g)[k]);
       const auto j = static_cast<std::size_t>(index[h]);
       if (facet_of[j] == facet_of[i] || h < g) continue;
       const VertexId a = v[(k + 1) % 3], b = v[(k + 2) % 3];

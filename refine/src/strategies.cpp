@@ -656,8 +656,8 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
       // everything, and the search then crossed every flat tet of a facet (about 350 of
       // 380 members on the hull of a mechanical part). Their vertices belong to the
       // domain tets beside them too. (Tested first: their circumballs are not needed.)
-      // Without the boundary's constraints too: a rotated box's flat tets, each circumball
-      // computed in exact arithmetic, took 99 s for 3,000 points.
+      // Without the boundary's constraints too: there the search crossed the flat tets of
+      // two clusters' hull, each circumball in exact arithmetic, and 3,000 points took 99 s.
       if (boundary && !cached_in_domain(u, b)) continue;
       if (!ensure_ball(u, b).valid) continue;
       if (!balls_meet(b.c, b.r, pick.centre.data(), pick.radius) || !balls_meet(b.c, b.r, globe.centre.data(), globe.radius))

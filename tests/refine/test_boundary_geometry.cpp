@@ -328,7 +328,7 @@ TEST(BoundaryGeometry, NearlyCoplanarPiecesFormOneFacet) {
   ASSERT_GT(kept.num_facets(), 6u);
   EXPECT_LT(kept.fold_sine(), 1e-4);
   EXPECT_GT(kept.flat_folds(), 0u);
-  // The box is 0.02 thick, 4e4 times the distance that merges its folds: they are
+  // The box is 0.02 thick, 2e4 times the distance that merges its folds: they are
   // rounding, and merging them leaves it a box.
   EXPECT_GT(kept.fold_width(), 1e4 * kept.fold_distance());
   snowglobe::refine::detail::Domain suggested;
