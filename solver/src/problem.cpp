@@ -1,7 +1,9 @@
 #include <snowglobe/solver/problem.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include <snowglobe/predicates/expansion.hpp>
 #include <snowglobe/predicates/range.hpp>
@@ -168,33 +170,36 @@ bool Problem::contains_point(const Vec3& x) const {
   return contains(signs);
 }
 
-int Problem::inside(int primitive) {
-  nodes_.push_back({Formula::Op::Inside, primitive, {}});
+int Problem::add_node(Formula f) {
+  int depth = 1;
+  if (f.op == Formula::Op::Inside || f.op == Formula::Op::Outside) {
+    if (f.primitive < 0 || static_cast<std::size_t>(f.primitive) >= primitives_.size())
+      throw std::invalid_argument("formula: primitive " + std::to_string(f.primitive) + " does not exist");
+  } else {
+    if (f.op == Formula::Op::Not && f.children.size() != 1) throw std::invalid_argument("formula: not takes one node");
+    for (int c : f.children) {
+      if (c < 0 || static_cast<std::size_t>(c) >= nodes_.size())
+        throw std::invalid_argument("formula: node " + std::to_string(c) + " does not exist yet");
+      depth = std::max(depth, depth_[static_cast<std::size_t>(c)] + 1);
+    }
+  }
+  if (depth > kMaxFormulaDepth)
+    throw std::invalid_argument("formula: nested deeper than " + std::to_string(kMaxFormulaDepth) + " levels");
+  nodes_.push_back(std::move(f));
+  depth_.push_back(depth);
   return static_cast<int>(nodes_.size()) - 1;
 }
-int Problem::outside(int primitive) {
-  nodes_.push_back({Formula::Op::Outside, primitive, {}});
-  return static_cast<int>(nodes_.size()) - 1;
-}
-int Problem::all_of(const std::vector<int>& nodes) {
-  nodes_.push_back({Formula::Op::And, -1, NodeList(nodes)});
-  return static_cast<int>(nodes_.size()) - 1;
-}
-int Problem::any_of(const std::vector<int>& nodes) {
-  nodes_.push_back({Formula::Op::Or, -1, NodeList(nodes)});
-  return static_cast<int>(nodes_.size()) - 1;
-}
-int Problem::all_of(std::initializer_list<int> nodes) {
-  nodes_.push_back({Formula::Op::And, -1, NodeList(nodes)});
-  return static_cast<int>(nodes_.size()) - 1;
-}
-int Problem::any_of(std::initializer_list<int> nodes) {
-  nodes_.push_back({Formula::Op::Or, -1, NodeList(nodes)});
-  return static_cast<int>(nodes_.size()) - 1;
-}
-int Problem::negation(int node) {
-  nodes_.push_back({Formula::Op::Not, -1, {node}});
-  return static_cast<int>(nodes_.size()) - 1;
+int Problem::inside(int primitive) { return add_node({Formula::Op::Inside, primitive, {}}); }
+int Problem::outside(int primitive) { return add_node({Formula::Op::Outside, primitive, {}}); }
+int Problem::all_of(const std::vector<int>& nodes) { return add_node({Formula::Op::And, -1, NodeList(nodes)}); }
+int Problem::any_of(const std::vector<int>& nodes) { return add_node({Formula::Op::Or, -1, NodeList(nodes)}); }
+int Problem::all_of(std::initializer_list<int> nodes) { return add_node({Formula::Op::And, -1, NodeList(nodes)}); }
+int Problem::any_of(std::initializer_list<int> nodes) { return add_node({Formula::Op::Or, -1, NodeList(nodes)}); }
+int Problem::negation(int node) { return add_node({Formula::Op::Not, -1, {node}}); }
+void Problem::set_feasible_region(int root) {
+  if (root < -1 || root >= static_cast<int>(nodes_.size()))
+    throw std::invalid_argument("set_feasible_region: node " + std::to_string(root) + " does not exist");
+  root_ = root;
 }
 
 int Problem::forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double r2, const Vec3& n, double d,

@@ -82,8 +82,14 @@ class Parser {
       if (region_set_) fail("region is given twice");
       const std::string expr = text.substr(text.find("region") + 6);
       pos_ = 0;
+      depth_ = 0;
       expr_ = expr;
-      const int root = expression();
+      int root = -1;
+      try {
+        root = expression();
+      } catch (const std::invalid_argument& e) {  // the Problem's depth check (forbidden regions are 3 deep)
+        fail(e.what());
+      }
       skip_space();
       if (pos_ != expr_.size()) fail("unexpected '" + expr_.substr(pos_) + "' after the region expression");
       p_.set_feasible_region(root);
@@ -132,6 +138,15 @@ class Parser {
     ++pos_;
   }
   int expression() {
+    // (The recursion's own guard: the Problem checks the depth only once the children
+    // exist, and 100,000 levels overflowed the stack first.)
+    struct Nest {
+      int& depth;
+      explicit Nest(int& d) : depth(++d) {}
+      ~Nest() { --depth; }
+    } nest(depth_);
+    if (depth_ > Problem::kMaxFormulaDepth)
+      fail("the region expression is nested deeper than " + std::to_string(Problem::kMaxFormulaDepth) + " levels");
     const std::string id = identifier();
     skip_space();
     const bool call = pos_ < expr_.size() && expr_[pos_] == '(';
@@ -169,6 +184,7 @@ class Parser {
   bool region_set_ = false;
   std::string expr_;
   std::size_t pos_ = 0;
+  int depth_ = 0;  // expression()'s nesting
 };
 
 }  // namespace

@@ -88,3 +88,52 @@ TEST(Problem, FormulaChildLists) {
     EXPECT_EQ(std::vector<int>(assigned.begin(), assigned.end()), v);
   }
 }
+
+namespace {
+std::string nested(int depth, const std::string& leaf) {
+  std::string e;
+  for (int i = 0; i < depth; ++i) e += "not(";
+  e += leaf;
+  return e + std::string(static_cast<std::size_t>(depth), ')');
+}
+std::string nested_not(int depth) { return "site 0 0 0\nball b 0 0 0 1\nregion " + nested(depth, "inside(b)") + "\n"; }
+}  // namespace
+
+// The region expression is parsed and evaluated recursively: 100,000 nested not(...)
+// overflowed the stack (fuzzing, 2026-12-23). Up to the limit it parses; beyond it the
+// error names the line, for the parser's recursion and for the Problem's own check
+// (a forbidden region's node is 3 deep, so its nesting reaches the limit first).
+TEST(ProblemIo, DeepNestingIsAnError) {
+  const int limit = ss::Problem::kMaxFormulaDepth;
+  const ss::Problem ok = ss::parse_problem(nested_not(limit - 1));  // the leaf is one more level
+  EXPECT_EQ(ok.nodes().size(), static_cast<std::size_t>(limit));
+  EXPECT_NE(error_of(nested_not(limit)).find("p.txt:3: the region expression is nested deeper than 1000 levels"),
+            std::string::npos);
+  EXPECT_NE(error_of(nested_not(100000)).find("p.txt:3: the region expression is nested deeper"), std::string::npos);
+  const std::string forbidden =
+      "site 0 0 0\nforbidden f 0 0 0.1 1  0 0 -0.1 1  0 0 1 0 0.05\nregion " + nested(limit - 2, "f") + "\n";
+  EXPECT_NE(error_of(forbidden).find("p.txt:3: formula: nested deeper than 1000 levels"), std::string::npos);
+}
+
+// Formula nodes name existing primitives and earlier nodes only, and nest at most
+// kMaxFormulaDepth deep; the region's root is a node or -1.
+TEST(Problem, FormulaNodesAreChecked) {
+  ss::Problem p;
+  const int b = p.add_ball({0, 0, 0}, 1);
+  EXPECT_THROW(p.inside(b + 1), std::invalid_argument);
+  EXPECT_THROW(p.outside(-1), std::invalid_argument);
+  int node = p.inside(b);
+  EXPECT_THROW(p.negation(node + 1), std::invalid_argument);  // itself: a cycle
+  EXPECT_THROW(p.all_of({node, 7}), std::invalid_argument);
+  EXPECT_THROW(p.any_of(std::vector<int>{-2}), std::invalid_argument);
+  for (int depth = 2; depth <= ss::Problem::kMaxFormulaDepth; ++depth) node = p.negation(node);
+  EXPECT_THROW(p.negation(node), std::invalid_argument);
+  EXPECT_THROW(p.all_of({p.inside(b), node}), std::invalid_argument);
+  EXPECT_THROW(p.set_feasible_region(static_cast<int>(p.nodes().size())), std::invalid_argument);
+  EXPECT_THROW(p.set_feasible_region(-2), std::invalid_argument);
+  p.set_feasible_region(node);  // 999 nots of inside(b): outside b
+  EXPECT_FALSE(p.contains_point({0.5, 0, 0}));
+  EXPECT_TRUE(p.contains_point({5, 0, 0}));
+  p.set_feasible_region(-1);
+  EXPECT_TRUE(p.contains_point({0.5, 0, 0}));
+}

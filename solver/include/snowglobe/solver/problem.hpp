@@ -105,7 +105,11 @@ class Problem {
   // enumerator hands torus problems to branch and bound.
   int add_spindle_torus(const Vec3& a, const Vec3& b, double radius);
   bool has_torus() const noexcept;
-  // Formula nodes; set_feasible_region names the root (default: no constraint).
+  // Formula nodes; set_feasible_region names the root (default: no constraint). Each
+  // names primitives and earlier nodes only (so a formula is acyclic), and nests at most
+  // kMaxFormulaDepth deep: its evaluation recurses that deep. Throws
+  // std::invalid_argument otherwise. O(children).
+  static constexpr int kMaxFormulaDepth = 1000;
   int inside(int primitive);
   int outside(int primitive);
   int all_of(const std::vector<int>& nodes);
@@ -116,13 +120,14 @@ class Problem {
   // (B1 xor B2) and slab |n.x - d| < w: the forbidden region of DESIGN.md section 3.
   int forbidden_region(const Vec3& c1, double r1, const Vec3& c2, double r2, const Vec3& n, double d,
                        double half_width);
-  void set_feasible_region(int root) { root_ = root; }
+  void set_feasible_region(int root);  // -1: no constraint
   // Room for this many sites, primitives and formula nodes (a caller building many
   // problems saves the vectors' regrowth; a forbidden region is 4 primitives, 10 nodes).
   void reserve(std::size_t sites, std::size_t primitives, std::size_t nodes) {
     sites_.reserve(sites);
     primitives_.reserve(primitives);
     nodes_.reserve(nodes);
+    depth_.reserve(nodes);
   }
 
   // Delaunay simplices among the sites (edges, triangles, tets as site indices), which
@@ -190,6 +195,8 @@ class Problem {
   std::vector<WeightedPlane> planes_;
   std::vector<Primitive> primitives_;
   std::vector<Formula> nodes_;
+  std::vector<int> depth_;  // per node: 1 for a leaf
+  int add_node(Formula f);  // checks f's references and depth (kMaxFormulaDepth)
   std::vector<std::vector<int>> simplices_;
   int root_ = -1;
 };
