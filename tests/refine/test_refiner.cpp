@@ -645,6 +645,43 @@ TEST(Refiner, FaceGridRotatedAboutThreeAxes) {
   expect_rotation_changes_little(plain, rotated);
 }
 
+// A refined mesh refined again to stricter bounds, as a CGAL user refines a c3t3 twice:
+// the second run reads its domain off a hull that now holds the first run's boundary
+// points (on a rotated box, a rounding error off their facets) and must find the same
+// six facets, meet the new bounds and stay valid, with about as many vertices as one
+// refinement straight to those bounds. (Each hull edge between two facets is a segment
+// of its own: the first run's splits of the box's 12 edges come back as 44-103.)
+TEST(Refiner, RefinedAgainToStricterBounds) {
+  std::vector<double> rotated = box_points(200, st::test_seed(41));
+  st::rotate(rotated, 0.3, 0.5);
+  for (const bool rotate : {false, true}) {
+    const std::vector<double> xyz = rotate ? rotated : box_points(200, st::test_seed(41));
+    sc::Delaunay twice, once;
+    twice.insert_range(xyz);
+    once.insert_range(xyz);
+    sr::RefineParams loose;
+    loose.rho_bar = 2.0;
+    loose.max_steiner = 30'000;
+    const sr::RefineResult first = sr::refine(twice, loose);
+    ASSERT_FALSE(first.budget_exhausted);
+    sr::RefineParams strict = loose;
+    strict.rho_bar = 1.3;
+    const sr::RefineResult second = sr::refine(twice, strict);
+    const sr::RefineResult direct = sr::refine(once, strict);
+    std::printf("%s: rho 2 then 1.3: %zu then %zu vertices; 1.3 directly: %zu\n", rotate ? "rotated" : "axis-parallel",
+                static_cast<std::size_t>(first.quality.vertices), twice.num_vertices(), once.num_vertices());
+    ASSERT_FALSE(second.budget_exhausted);
+    EXPECT_EQ(second.stats.facets, 6u);
+    EXPECT_GE(second.stats.segments, 12u);
+    EXPECT_EQ(second.quality.poor_rho, 0u);
+    EXPECT_EQ(second.quality.slivers, 0u);
+    EXPECT_EQ(second.stats.unfixable, 0u);
+    EXPECT_TRUE(sc::check_validity(twice).valid());
+    EXPECT_LT(flat_volume_share(twice, second), 1e-12);
+    EXPECT_LT(static_cast<double>(twice.num_vertices()), 1.15 * static_cast<double>(once.num_vertices()));
+  }
+}
+
 TEST(Refiner, BudgetStopsTheLoop) {
   sc::Delaunay dt;
   dt.insert_range(box_points(100, 2));
