@@ -591,6 +591,18 @@ TEST(Refiner, FacetsThatAreNotAxisParallel) {
 }
 
 namespace {
+// A box's refinement that ended within its budget: six facets, the bounds met, nothing
+// given up, valid, and no volume in flat boundary tets.
+void expect_box_refined(const sc::Delaunay& dt, const sr::RefineResult& r) {
+  ASSERT_FALSE(r.budget_exhausted);
+  EXPECT_EQ(r.stats.facets, 6u);
+  EXPECT_EQ(r.quality.poor_rho, 0u);
+  EXPECT_EQ(r.quality.slivers, 0u);
+  EXPECT_EQ(r.stats.unfixable, 0u);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+  EXPECT_LT(flat_volume_share(dt, r), 1e-12);
+}
+
 // Refines the points plain and the same points rotated (rotated_inputs.hpp), each to
 // the default bounds within a budget far above what they need: both must end with six
 // facets, the bounds met, valid, and within 10% of each other's vertex count.
@@ -606,13 +618,7 @@ void expect_rotation_changes_little(const std::vector<double>& plain, const std:
                 k == 0 ? "axis-parallel" : "rotated", static_cast<std::size_t>(r.stats.facets),
                 static_cast<std::size_t>(r.stats.facet_pieces), static_cast<std::size_t>(r.stats.segments), dt.num_vertices(),
                 r.flat_boundary_tets.size(), r.stats.seconds);
-    ASSERT_FALSE(r.budget_exhausted);
-    EXPECT_EQ(r.stats.facets, 6u);
-    EXPECT_EQ(r.quality.poor_rho, 0u);
-    EXPECT_EQ(r.quality.slivers, 0u);
-    EXPECT_EQ(r.stats.unfixable, 0u);
-    EXPECT_TRUE(sc::check_validity(dt).valid());
-    EXPECT_LT(flat_volume_share(dt, r), 1e-12);
+    expect_box_refined(dt, r);
     vertices[k] = dt.num_vertices();
   }
   EXPECT_LT(static_cast<double>(vertices[1]), 1.1 * static_cast<double>(vertices[0]));
@@ -667,17 +673,11 @@ TEST(Refiner, RefinedAgainToStricterBounds) {
     sr::RefineParams strict = loose;
     strict.rho_bar = 1.3;
     const sr::RefineResult second = sr::refine(twice, strict);
-    const sr::RefineResult direct = sr::refine(once, strict);
+    sr::refine(once, strict);
     std::printf("%s: rho 2 then 1.3: %zu then %zu vertices; 1.3 directly: %zu\n", rotate ? "rotated" : "axis-parallel",
                 static_cast<std::size_t>(first.quality.vertices), twice.num_vertices(), once.num_vertices());
-    ASSERT_FALSE(second.budget_exhausted);
-    EXPECT_EQ(second.stats.facets, 6u);
+    expect_box_refined(twice, second);
     EXPECT_GE(second.stats.segments, 12u);
-    EXPECT_EQ(second.quality.poor_rho, 0u);
-    EXPECT_EQ(second.quality.slivers, 0u);
-    EXPECT_EQ(second.stats.unfixable, 0u);
-    EXPECT_TRUE(sc::check_validity(twice).valid());
-    EXPECT_LT(flat_volume_share(twice, second), 1e-12);
     EXPECT_LT(static_cast<double>(twice.num_vertices()), 1.15 * static_cast<double>(once.num_vertices()));
   }
 }
