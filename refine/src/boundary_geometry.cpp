@@ -54,9 +54,12 @@ template <class T, class Lift>
 T edge_form(const double* a, const double* b, const double* p, Lift lift) {
   return dot<T>(sub<T>(p, a, lift), sub<T>(p, b, lift));
 }
-template <class T, class Lift>
-T triangle_form(const double* a, const double* b, const double* c, const double* p, Lift lift) {
-  const std::array<T, 3> u = sub<T>(b, a, lift), v = sub<T>(c, a, lift), q = sub<T>(p, a, lift);
+// The triangle form is homogeneous of degree 6 in (u, v, q): scaled by a power of two it
+// keeps its sign, and the callers scale the differences to magnitude about 1 so that
+// nothing overflows (unscaled, |q|^2 |w|^2 overflows once coordinates pass 2^170, inside
+// the predicates' range, and an overflowed interval bound is no bound).
+template <class T>
+T triangle_form(const std::array<T, 3>& u, const std::array<T, 3>& v, const std::array<T, 3>& q) {
   const std::array<T, 3> w = cross(u, v), vw = cross(v, w), wu = cross(w, u);
   const T uu = dot(u, u), vv = dot(v, v);
   std::array<T, 3> s;
@@ -100,20 +103,32 @@ bool in_diametral_ball(const double* a, const double* b, const double* p) {
 bool in_diametral_ball(const double* a, const double* b, const double* c, const double* p) {
   // With u = b - a, v = c - a, w = u x v, q = p - a, the circumcentre is
   // a + (|u|² (v x w) + |v|² (w x u)) / (2 |w|²), and p is inside iff
-  // |q|² |w|² - q.(|u|² (v x w) + |v|² (w x u)) < 0.
+  // |q|² |w|² - q.(|u|² (v x w) + |v|² (w x u)) < 0. The differences are scaled by
+  // 2^-e, e the exponent of the largest (rounded) one: exact in doubles unless a result is
+  // subnormal, which the filter tolerates and the intervals' outward rounding covers.
+  P3 u = sub(b, a), v = sub(c, a), q = sub(p, a);
+  double m = 0;
+  for (int k = 0; k < 3; ++k) m = std::max({m, std::fabs(u[k]), std::fabs(v[k]), std::fabs(q[k])});
+  const double scale = m > 0 ? std::ldexp(1.0, -std::ilogb(m)) : 1.0;
+  for (P3* d : {&u, &v, &q})
+    for (double& x : *d) x *= scale;
   {
-    const P3 u = sub(b, a), v = sub(c, a), q = sub(p, a), w = cross(u, v);
-    const P3 vw = cross(v, w), wu = cross(w, u);
+    const P3 w = cross(u, v), vw = cross(v, w), wu = cross(w, u);
     const double uu = dot(u, u), vv = dot(v, v), qq = dot(q, q), ww = dot(w, w);
-    P3 s;
-    for (int k = 0; k < 3; ++k) s[k] = uu * vw[k] + vv * wu[k];
-    const double f = qq * ww - dot(q, s);
+    const double f = triangle_form<double>(u, v, q);
     const double mag = qq * ww + norm(q) * (uu * norm(vw) + vv * norm(wu));
-    if (std::fabs(f) > kLoose * mag) return f < 0;
+    // (A tiny magnitude means terms that underflowed, whose error is absolute: intervals.)
+    if (mag > 0x1p-900 && std::fabs(f) > kLoose * mag) return f < 0;
   }
+  using solver::DoubleInterval;
+  const DoubleInterval s(scale);
+  auto scaled = [&](const double* x, const double* y) {
+    const std::array<DoubleInterval, 3> d = sub<DoubleInterval>(x, y, lift_interval);
+    return std::array<DoubleInterval, 3>{d[0] * s, d[1] * s, d[2] * s};
+  };
   bool inside;
-  if (decided(triangle_form<solver::DoubleInterval>(a, b, c, p, lift_interval), inside)) return inside;
-  return triangle_form<Rational>(a, b, c, p, lift_rational) < 0;
+  if (decided(triangle_form<DoubleInterval>(scaled(b, a), scaled(c, a), scaled(p, a)), inside)) return inside;
+  return triangle_form<Rational>(rsub(b, a), rsub(c, a), rsub(p, a)) < 0;
 }
 
 // Coordinate j of the point of line ab whose coordinate k is x: the double c with

@@ -16,6 +16,7 @@
 #include <unordered_set>
 
 #include <snowglobe/predicates/orient.hpp>
+#include <snowglobe/predicates/range.hpp>
 
 #include "boundary_geometry.hpp"
 #include "domain.hpp"
@@ -349,17 +350,29 @@ class Engine {
     t.circumcentre = q.centre;
     poor(q, pp, t.sliver);
 
-    const Placement pl = s_.place(ctx_, t);
+    Placement pl = s_.place(ctx_, t);
     const double* x = pl.point.data();
     if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
       ++stats_.unfixable;
       return;
     }
-    if (!domain_.strictly_inside(x, v[0])) {
+    // The tests below are exact only for coordinates in the predicates' range. Below it
+    // a coordinate is 0, as insert() would make it (rounding next to 0 can produce
+    // subnormals), so the tests judge the point that would be inserted. Beyond it the
+    // point is outside the domain, whose vertices are all in range, and the subfacet to
+    // split is sought from the point clamped into the range.
+    bool beyond = false;
+    for (double& c : pl.point) {
+      if (std::fabs(c) < predicates::kMinMagnitude) c = 0.0;
+      beyond |= std::fabs(c) > predicates::kMaxMagnitude;
+    }
+    if (beyond || !domain_.strictly_inside(x, v[0])) {
       // Outside (or on) the domain's boundary: split the subfacet it lies beyond.
       ++stats_.rejected_outside;
       ++stats_.rejected_by_branch[static_cast<int>(pl.branch)];
-      const Key3 k = nearest_subfacet(x, v[0]);
+      P3 seek = pl.point;
+      for (double& c : seek) c = std::clamp(c, -predicates::kMaxMagnitude, predicates::kMaxMagnitude);
+      const Key3 k = nearest_subfacet(seek.data(), v[0]);
       if (k[0] == kNone || refused_.count(k)) {
         ++stats_.unfixable;
         return;
@@ -688,7 +701,7 @@ class Engine {
     // are 0 for any mesh the range admits.
     P3 x = x_in;
     for (double& c : x)
-      if (std::fabs(c) < 0x1p-140) c = 0.0;
+      if (std::fabs(c) < predicates::kMinMagnitude) c = 0.0;
     InsertionEvent ev;
     if (log_) {
       const VertexId nv = m_.nearest_vertex(x.data(), hint);

@@ -1,7 +1,8 @@
 // The exact diametral-ball tests (boundary_geometry.hpp) against an independent exact
 // oracle, on points placed at relative distances 0, 1e-15 ... 1e-6 from the sphere --
 // the band where the double filter cannot decide and the interval stage or the
-// rationals must (snow-globe points sit a relative 1e-9 outside the balls they avoid).
+// rationals must (snow-globe points sit a relative 1e-9 outside the balls they avoid) --
+// at unit scale and scaled to the ends of the predicates' range.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <vector>
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/predicates/orient.hpp>
+#include <snowglobe/predicates/range.hpp>
 #include <snowglobe/solver/number.hpp>
 
 #include "support/random.hpp"
@@ -99,8 +101,30 @@ TEST(BoundaryGeometry, DiametralBallsEqualAnExactOracleNearTheSphere) {
           << "triangle case " << i << ", eps " << e;
       (expect ? inside : outside)++;
       const auto q = near_sphere(rng, m, h, e);
-      ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(a, b, q.data()), oracle_edge(a, b, q.data()))
+      const bool expect_edge = oracle_edge(a, b, q.data());
+      ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(a, b, q.data()), expect_edge)
           << "edge case " << i << ", eps " << e;
+      // The same points scaled by a power of two, to the ends of the predicates' range
+      // (the answers cannot change): the triangle test's degree-6 form overflowed doubles
+      // beyond 2^170 and underflowed them near 2^-140.
+      for (int k : {-130, 120, 179}) {
+        auto scaled = [k](const double* x) {
+          return std::array<double, 3>{std::ldexp(x[0], k), std::ldexp(x[1], k), std::ldexp(x[2], k)};
+        };
+        const auto A = scaled(a), B = scaled(b), C = scaled(c), P = scaled(p.data()), Q = scaled(q.data());
+        auto admissible = [](const std::array<double, 3>& x) {
+          return std::all_of(x.begin(), x.end(), [](double y) { return snowglobe::predicates::is_admissible(y); });
+        };
+        if (!admissible(A) || !admissible(B) || !admissible(C)) continue;
+        if (admissible(P)) {
+          ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(A.data(), B.data(), C.data(), P.data()), expect)
+              << "triangle case " << i << ", eps " << e << ", scaled by 2^" << k;
+        }
+        if (admissible(Q)) {
+          ASSERT_EQ(snowglobe::refine::detail::in_diametral_ball(A.data(), B.data(), Q.data()), expect_edge)
+              << "edge case " << i << ", eps " << e << ", scaled by 2^" << k;
+        }
+      }
     }
   }
   // Both answers occur, so a test that always says one of them fails.

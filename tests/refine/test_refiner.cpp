@@ -15,6 +15,7 @@
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/core/point_io.hpp>
 #include <snowglobe/core/validity.hpp>
+#include <snowglobe/predicates/range.hpp>
 #include <snowglobe/refine/construction.hpp>
 #include <snowglobe/refine/refiner.hpp>
 #include <snowglobe/refine/strategy.hpp>
@@ -24,6 +25,7 @@
 #include "support/rotated_inputs.hpp"
 
 namespace sc = snowglobe::core;
+namespace sp = snowglobe::predicates;
 namespace sr = snowglobe::refine;
 namespace ss = snowglobe::solver;
 namespace st = snowglobe::testing;
@@ -382,7 +384,9 @@ TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
     sc::Delaunay base;
     base.insert_range(unit);
     const sr::RefineResult r0 = sr::refine(base, params);
-    for (int e : {-100, -60, 60, 150}) {
+    // 179: the box's corners at 2^179, next to the top of the predicates' range (2^180),
+    // where degree-6 forms overflow doubles unless scaled (a box there did not end).
+    for (int e : {-100, -60, 60, 150, 179}) {
       std::vector<double> xyz = unit;
       for (double& x : xyz) x = std::ldexp(x, e);
       sc::Delaunay dt;
@@ -692,6 +696,57 @@ TEST(Refiner, BudgetStopsTheLoop) {
   EXPECT_TRUE(r.budget_exhausted);
   EXPECT_EQ(r.stats.steiner, 10u);
   EXPECT_TRUE(sc::check_validity(dt).valid());
+}
+
+namespace {
+// Circumcentres, except once: a point with a coordinate the predicates cannot take.
+class OneOutOfRange final : public sr::SteinerStrategy {
+ public:
+  explicit OneOutOfRange(int which) : which_(which) {}
+  const char* name() const noexcept override { return "one-out-of-range"; }
+  bool removes_slivers() const noexcept override { return false; }
+  sr::Placement place(const sr::StrategyContext&, const sr::PoorTet& t) override {
+    sr::Placement p{t.circumcentre, sr::Branch::Circumcenter};
+    if (++calls_ != 20) return p;
+    switch (which_) {
+      case 0: p.point = {0.5, 0.5, 1e-50}; break;  // below the range, a hair above the facet z = 0
+      case 1: p.point = {1e200, 0.5, 0.5}; break;  // beyond it, far outside the box
+      default: p.point = {std::numeric_limits<double>::quiet_NaN(), 0.5, 0.5}; break;
+    }
+    return p;
+  }
+
+ private:
+  int which_, calls_ = 0;
+};
+}  // namespace
+
+// A strategy's point outside the predicates' exact range neither throws nor reaches an
+// inexact test: below the range a coordinate is 0 (the point is then on the facet z = 0,
+// so outside the open domain), beyond it the point is outside; both are rejected and a
+// subfacet split, as for any point outside. A non-finite point gives the tet up.
+TEST(Refiner, PointsOutsideThePredicatesRangeAreRejected) {
+  for (int which : {0, 1, 2}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(20, st::test_seed(3)));
+    sr::RefineParams params;
+    params.debug_checks = true;
+    OneOutOfRange strategy(which);
+    const sr::RefineResult r = sr::refine(dt, params, strategy);
+    if (which < 2) {
+      EXPECT_GE(r.stats.rejected_outside, 1u) << "case " << which;
+    } else {
+      EXPECT_GE(r.stats.unfixable, 1u);
+    }
+    EXPECT_TRUE(sc::check_validity(dt).valid()) << "case " << which;
+    for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+      if (!dt.in_mesh(v)) continue;
+      for (int k = 0; k < 3; ++k) ASSERT_TRUE(sp::is_admissible(dt.point(v)[k])) << "vertex " << v;
+    }
+    if (which < 2) {
+      EXPECT_EQ(r.quality.poor_rho, 0u) << "case " << which;
+    }
+  }
 }
 
 TEST(Refiner, RejectsBadParameters) {
