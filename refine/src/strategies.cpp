@@ -778,18 +778,12 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
   pb = base_;
   std::vector<int> region = region_;
   region.reserve(region.size() + kept.size());
-  // The volume-edge ratios are dimensionless, but the solver scales a problem by its size
-  // as if every objective were a length: all weights carry a common power of two near the
-  // picking radius, which changes no decision and keeps the objective near the problem's
-  // own scale (unscaled, its intervals underflowed once coordinates passed 2^168, and the
-  // meshes parted from the same input at unit scale).
-  const double unit = std::ldexp(1.0, std::ilogb(pick_->radius));
   for (const auto& [unused, fr] : kept) {
     ++out.facets;
     if (objective_ == PlacementObjective::Angle) {
       // area / (3 l^3) * dist: with the unit normal, the weight is area / (3 l^3).
       const double l = fr.shortest_edge;
-      pb.add_weighted_plane(fr.normal, fr.offset, fr.area / (3.0 * l * l * l) * unit);
+      pb.add_weighted_plane(fr.normal, fr.offset, fr.area / (3.0 * l * l * l));
     } else if (forbid) {
       const int node = pb.forbidden_region(fr.plus.centre, fr.plus.radius, fr.minus.centre, fr.minus.radius,
                                            fr.normal, fr.offset, fr.half_width);

@@ -459,7 +459,7 @@ struct Workspace {
 }  // namespace
 
 SolverResult solve_branch_and_bound(const Problem& problem, const SolverOptions& options) {
-  if (const auto u = unit_scaled(problem)) return scaled_back(solve_branch_and_bound(u->problem, options), u->k);
+  if (const auto u = unit_scaled(problem)) return scaled_back(solve_branch_and_bound(u->problem, options), *u);
   const auto start = std::chrono::steady_clock::now();
   const int bound = bounding_ball(problem, problem.root());
   if (objective_count(problem) == 0 || bound < 0) return trivial(problem);

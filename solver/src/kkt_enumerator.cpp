@@ -97,7 +97,7 @@ std::vector<bool> sites_missing(const Problem& p, int bound, SolverStats& stats)
 
 
 SolverResult solve_brute_force(const Problem& problem, const SolverOptions& options) {
-  if (const auto u = unit_scaled(problem)) return scaled_back(solve_brute_force(u->problem, options), u->k);
+  if (const auto u = unit_scaled(problem)) return scaled_back(solve_brute_force(u->problem, options), *u);
   if (objective_count(problem) == 0 || bounding_ball(problem, problem.root()) < 0) return trivial(problem);
   std::vector<int> all(problem.primitives().size());
   for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
@@ -116,7 +116,7 @@ SolverResult solve_brute_force(const Problem& problem, const SolverOptions& opti
 }
 
 SolverResult solve_pruned(const Problem& problem, const SolverOptions& options) {
-  if (const auto u = unit_scaled(problem)) return scaled_back(solve_pruned(u->problem, options), u->k);
+  if (const auto u = unit_scaled(problem)) return scaled_back(solve_pruned(u->problem, options), *u);
   if (problem.has_torus()) return solve_branch_and_bound(problem, options);
   const int bound = bounding_ball(problem, problem.root());
   if (objective_count(problem) == 0 || bound < 0) return trivial(problem);

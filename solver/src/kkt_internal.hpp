@@ -1983,24 +1983,37 @@ inline std::size_t objective_count(const Problem& p) {
 // intervals -- moved by ulps, so the meshes parted from the same input at unit scale;
 // likewise below 2^-100 through underflow. Within 2^-32..2^32 nothing is scaled (the
 // answers there are the same at every scale: Refiner.ScalingByAPowerOfTwo...).
+// Weighted planes get the same treatment for their weights (a problem has no sites
+// then, so a common factor changes no decision): the angle strategy's weights, area /
+// (3 l^3), are the inverse of a length, and at 2^170 their products underflowed.
 struct UnitScaled {
   Problem problem;
-  int k;  // problem = the original scaled by 2^-k
+  int k;       // problem = the original with lengths scaled by 2^-k ...
+  int kw = 0;  // ... and weights by 2^-kw: F scaled by 2^-(k + kw)
 };
 inline std::optional<UnitScaled> unit_scaled(const Problem& p) {
   const int b = bounding_ball(p, p.root());
   if (b < 0) return std::nullopt;
-  const int e = std::ilogb(p.primitives()[static_cast<std::size_t>(b)].s);
   constexpr int kLimit = 32;
-  if (e >= -kLimit && e <= kLimit) return std::nullopt;
-  std::optional<Problem> q = p.scaled(-e);
+  auto far = [](int e) { return e < -kLimit || e > kLimit; };
+  int e = std::ilogb(p.primitives()[static_cast<std::size_t>(b)].s);
+  if (!far(e)) e = 0;
+  int ew = 0;
+  if (p.sites().empty() && !p.weighted_planes().empty()) {
+    double wmax = 0;
+    for (const auto& w : p.weighted_planes()) wmax = std::max(wmax, w.w);
+    ew = std::ilogb(wmax);
+    if (!far(ew)) ew = 0;
+  }
+  if (e == 0 && ew == 0) return std::nullopt;
+  std::optional<Problem> q = p.scaled(-e, -ew);
   if (!q) return std::nullopt;
-  return UnitScaled{std::move(*q), e};
+  return UnitScaled{std::move(*q), e, ew};
 }
-inline SolverResult scaled_back(SolverResult r, int k) {
-  for (double& x : r.point) x = std::ldexp(x, k);
-  r.value_lo = std::ldexp(r.value_lo, k);
-  r.value_hi = std::ldexp(r.value_hi, k);
+inline SolverResult scaled_back(SolverResult r, const UnitScaled& u) {
+  for (double& x : r.point) x = std::ldexp(x, u.k);
+  r.value_lo = std::ldexp(r.value_lo, u.k + u.kw);
+  r.value_hi = std::ldexp(r.value_hi, u.k + u.kw);
   return r;
 }
 

@@ -73,17 +73,21 @@ int Problem::add_weighted_plane(const Vec3& n, double d, double w) {
   planes_.push_back({n, d, w});
   return static_cast<int>(planes_.size()) - 1;
 }
-std::optional<Problem> Problem::scaled(int k) const {
+std::optional<Problem> Problem::scaled(int k, int kw) const {
   bool exact = true;
-  auto scale = [&](double x) {
-    const double y = std::ldexp(x, k);
-    if (!std::isfinite(y) || std::ldexp(y, -k) != x) exact = false;
+  auto scale_by = [&](double x, int by) {
+    const double y = std::ldexp(x, by);
+    if (!std::isfinite(y) || std::ldexp(y, -by) != x) exact = false;
     return y;
   };
+  auto scale = [&](double x) { return scale_by(x, k); };
   auto scale3 = [&](const Vec3& v) { return Vec3{scale(v[0]), scale(v[1]), scale(v[2])}; };
   Problem out = *this;
   for (Vec3& p : out.sites_) p = scale3(p);
-  for (WeightedPlane& w : out.planes_) w.d = scale(w.d);
+  for (WeightedPlane& w : out.planes_) {
+    w.d = scale(w.d);
+    w.w = scale_by(w.w, kw);
+  }
   for (Primitive& q : out.primitives_) {
     switch (q.kind) {
       case Primitive::Kind::Ball: q.v = scale3(q.v); break;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/solver/kkt_enumerator.hpp>
@@ -617,6 +618,45 @@ TEST(KktEnumerator, AnswersScaleWithPowersOfTwo) {
   EXPECT_FALSE(p.scaled(1100));
   EXPECT_FALSE(p.scaled(-1060));  // 0.1 * 2^-1060 loses bits as a subnormal
   EXPECT_TRUE(p.scaled(1000));
+}
+
+// Weighted-plane problems (angle maximisation) scale the same way in their lengths, and
+// in their weights, which carry the inverse of a length in refinement (area / (3 l^3)):
+// weights scaled by 2^kw scale the value by 2^kw and change nothing else, decided in
+// doubles as at unit size (before the solvers normalised weights, those of a domain at
+// 2^170 underflowed the filter and every combination went to MPFR).
+TEST(KktEnumerator, WeightedPlaneAnswersScaleWithPowersOfTwo) {
+  st::Rng rng(st::test_seed(4231));
+  const long instances = st::scaled(40);
+  int optimal = 0;
+  for (long k = 0; k < instances; ++k) {
+    ss::Problem unit;
+    for (int i = 0, n = 3 + static_cast<int>(k % 4); i < n; ++i) {
+      ss::Vec3 nn{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+      const double len = std::hypot(nn[0], nn[1], nn[2]);
+      for (double& x : nn) x /= len;
+      unit.add_weighted_plane(nn, rng.uniform(-0.3, 0.3), rng.uniform(0.5, 2));
+    }
+    const int ball = unit.add_ball({rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)},
+                                   rng.uniform(0.2, 0.6));
+    unit.set_feasible_region(unit.inside(ball));
+    const ss::SolverResult base = ss::solve_branch_and_bound(unit);
+    optimal += base.status == Status::Optimal;
+    for (const auto& [e, ew] : {std::pair{0, -300}, {0, -120}, {0, 200}, {170, -170}, {-120, 120}, {40, -40}}) {
+      const std::optional<ss::Problem> p = unit.scaled(e, ew);
+      ASSERT_TRUE(p) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+      EXPECT_EQ(p->weighted_planes()[0].w, std::ldexp(unit.weighted_planes()[0].w, ew));
+      const ss::SolverResult r = ss::solve_branch_and_bound(*p);
+      ASSERT_EQ(r.status, base.status) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+      if (r.status != Status::Optimal) continue;
+      EXPECT_EQ(r.stats.escalated, base.stats.escalated) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+      EXPECT_EQ(r.value_lo, std::ldexp(base.value_lo, e + ew)) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+      EXPECT_EQ(r.value_hi, std::ldexp(base.value_hi, e + ew)) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+      for (std::size_t i = 0; i < 3; ++i)
+        ASSERT_EQ(r.point[i], std::ldexp(base.point[i], e)) << "instance " << k << " scaled by 2^" << e << ", weights by 2^" << ew;
+    }
+  }
+  EXPECT_GT(optimal, instances / 2);
 }
 
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {

@@ -108,8 +108,7 @@ solver::SolverOptions placement_solver_options();
 // they are subtracted from it (distance maximisation, strategy 4),
 // otherwise (angle maximisation, strategy 5) they become the objective as area-weighted
 // plane distances |n.x - d| area / (3 l_g^3) — the volume-edge ratio of the tet (g, x)
-// measured with l_g — each times the same power of two near the picking radius (which
-// changes no optimum, and keeps the objective at the problem's scale). max_facets keeps only that many facets, those whose planes pass
+// measured with l_g. max_facets keeps only that many facets, those whose planes pass
 // nearest the picking centre (tests use it to make brute force affordable). With a
 // boundary, x must also stay inside the domain's facet planes and outside the diametral
 // balls of the subfacets and subsegments among the members' faces and edges (those are

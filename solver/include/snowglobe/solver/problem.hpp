@@ -139,10 +139,10 @@ class Problem {
   const std::vector<std::vector<int>>& delaunay_simplices() const noexcept { return simplices_; }
 
   // The same problem with every length multiplied by 2^k: sites, ball centres and radii,
-  // halfspace and plane offsets, torus ends and radius (normals and weights stay, so F
-  // scales by 2^k too). Nothing when that is not exact (a value would overflow, or lose
-  // bits as a subnormal). O(size of the problem).
-  std::optional<Problem> scaled(int k) const;
+  // halfspace and plane offsets, torus ends and radius (normals stay), and every plane
+  // weight by 2^kw, so F scales by 2^(k + kw). Nothing when that is not exact (a value
+  // would overflow, or lose bits as a subnormal). O(size of the problem).
+  std::optional<Problem> scaled(int k, int kw = 0) const;
 
   const std::vector<Vec3>& sites() const noexcept { return sites_; }
   struct WeightedPlane {
