@@ -2007,6 +2007,8 @@ inline std::optional<UnitScaled> unit_scaled(const Problem& p) {
   }
   if (e == 0 && ew == 0) return std::nullopt;
   std::optional<Problem> q = p.scaled(-e, -ew);
+  // (Weights too far apart to scale exactly together: the lengths alone.)
+  if (!q && ew != 0 && e != 0) ew = 0, q = p.scaled(-e);
   if (!q) return std::nullopt;
   return UnitScaled{std::move(*q), e, ew};
 }
