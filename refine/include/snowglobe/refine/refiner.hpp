@@ -255,6 +255,10 @@ using EventLog = std::vector<InsertionEvent>;
 // than it to the split element's vertices is refused (boundary_below_size_floor): the
 // bounds are then not met there, and the final quality says so. No benchmark input or
 // bundled surface comes near the floor.
+// Scale: the mesh of an input scaled by a power of two is the mesh scaled, up to the top
+// of the predicates' range (2^180). At its bottom, a Steiner point's coordinate below
+// 2^-140 is 0 (a strategy's point beyond 2^180 is outside the domain), so there meshes
+// can part from the scaled-up ones.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
