@@ -749,6 +749,82 @@ TEST(Refiner, PointsOutsideThePredicatesRangeAreRejected) {
   }
 }
 
+namespace {
+// A strategy that proposes anything: circumcentres, random points around the domain, the
+// tet's vertices, points an ulp from them, edge midpoints, points inside the tet, points
+// on the bounding box's planes, coordinates below or beyond the predicates' range, NaN.
+class Chaos final : public sr::SteinerStrategy {
+ public:
+  explicit Chaos(std::uint64_t seed) : rng_(seed) {}
+  const char* name() const noexcept override { return "chaos"; }
+  bool removes_slivers() const noexcept override { return false; }
+  sr::Placement place(const sr::StrategyContext&, const sr::PoorTet& t) override {
+    sr::Placement p{t.circumcentre, sr::Branch::Circumcenter};
+    const int v = static_cast<int>(rng_.uniform(0, 4)) % 4, w = (v + 1) % 4, axis = static_cast<int>(rng_.uniform(0, 3)) % 3;
+    switch (static_cast<int>(rng_.uniform(0, 11))) {
+      case 0: break;
+      case 1: for (double& x : p.point) x = rng_.uniform(-0.2, 1.2); break;
+      case 2: p.point = t.p[v]; break;
+      case 3:
+        for (int k = 0; k < 3; ++k) p.point[k] = std::nextafter(t.p[v][k], rng_.uniform(0, 1) < 0.5 ? -1e9 : 1e9);
+        break;
+      case 4: for (int k = 0; k < 3; ++k) p.point[k] = 0.5 * (t.p[v][k] + t.p[w][k]); break;
+      case 5: for (int k = 0; k < 3; ++k) p.point[k] = 0.25 * (t.p[0][k] + t.p[1][k] + t.p[2][k] + t.p[3][k]); break;
+      case 6: p.point[axis] = rng_.uniform(0, 1) < 0.5 ? 0.0 : 1.0; break;
+      case 7: p.point[axis] = std::ldexp(rng_.uniform(0.5, 1), -150); break;
+      case 8: p.point[axis] = 1e300; break;
+      case 9: p.point[axis] = -1e200; break;
+      default: p.point[axis] = std::numeric_limits<double>::quiet_NaN(); break;
+    }
+    return p;
+  }
+
+ private:
+  st::Rng rng_;
+};
+}  // namespace
+
+// Whatever a strategy proposes, the engine keeps a valid Delaunay mesh of admissible
+// points in the domain: a point outside it (or on its boundary) is rejected, as is one
+// that encroaches, and one that cannot be fixed gives its tet up. Vertices may lie
+// outside the input's hull only as boundary points a rounding error off a slanted facet
+// (RefineStats::boundary_points_rounded); the tet domain's facet x + y + z = 1 has them.
+TEST(Refiner, ArbitraryProposalsKeepTheMeshValidAndInTheDomain) {
+  const std::uint64_t seed = st::test_seed(77);
+  st::Rng rng(seed);
+  for (int kind = 0; kind < 3; ++kind) {
+    std::vector<double> xyz;
+    if (kind < 2) {
+      xyz = box_points(30, seed + static_cast<std::uint64_t>(kind), 1, 1, kind == 0 ? 1 : 0.3);
+    } else {
+      xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+      for (int i = 0; i < 30; ++i)
+        for (int k = 0; k < 3; ++k) xyz.push_back(rng.uniform(0, 0.3));
+    }
+    sc::Delaunay input, dt;
+    input.insert_range(xyz);
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.max_steiner = static_cast<std::size_t>(st::scaled(1500));
+    Chaos chaos(seed + 10 + static_cast<std::uint64_t>(kind));
+    const sr::RefineResult r = sr::refine(dt, params, chaos);
+    EXPECT_TRUE(sc::check_validity(dt).valid()) << "kind " << kind << " (seed " << seed << ")";
+    EXPECT_GT(r.stats.rejected_outside, 0u);
+    EXPECT_GT(r.stats.rejected_encroaching, 0u);
+    EXPECT_GT(r.stats.unfixable, 0u);
+    std::uint64_t outside = 0;
+    for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v) {
+      if (!dt.in_mesh(v)) continue;
+      for (int k = 0; k < 3; ++k) ASSERT_TRUE(sp::is_admissible(dt.point(v)[k])) << "vertex " << v << " (seed " << seed << ")";
+      outside += input.locate(dt.point(v)).outside;
+    }
+    EXPECT_LE(outside, r.stats.boundary_points_rounded) << "kind " << kind << " (seed " << seed << ")";
+    if (kind < 2) {
+      EXPECT_EQ(outside, 0u) << "kind " << kind << " (seed " << seed << ")";
+    }
+  }
+}
+
 TEST(Refiner, RejectsBadParameters) {
   sc::Delaunay dt;
   dt.insert_range(box_points(5, 1));
