@@ -805,7 +805,7 @@ TEST(Refiner, ArbitraryProposalsKeepTheMeshValidAndInTheDomain) {
     input.insert_range(xyz);
     dt.insert_range(xyz);
     sr::RefineParams params;
-    params.max_steiner = static_cast<std::size_t>(st::scaled(1500));
+    params.max_steiner = 1500;  // not scaled down: the rejections below need that many proposals
     Chaos chaos(seed + 10 + static_cast<std::uint64_t>(kind));
     const sr::RefineResult r = sr::refine(dt, params, chaos);
     EXPECT_TRUE(sc::check_validity(dt).valid()) << "kind " << kind << " (seed " << seed << ")";
