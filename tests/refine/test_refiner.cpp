@@ -10,6 +10,7 @@
 #include <map>
 #include <numbers>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <snowglobe/core/delaunay.hpp>
@@ -822,6 +823,35 @@ TEST(Refiner, ArbitraryProposalsKeepTheMeshValidAndInTheDomain) {
     if (kind < 2) {
       EXPECT_EQ(outside, 0u) << "kind " << kind << " (seed " << seed << ")";
     }
+  }
+}
+
+// Experiments refine many inputs at once: separate meshes on separate threads give what
+// they give one after another (the strategies' and the solver's caches are per thread).
+TEST(Refiner, SeparateMeshesRefineOnSeparateThreadsAsInSequence) {
+  const std::uint64_t seed = st::test_seed(91);
+  const sr::StrategyKind kinds[] = {sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle,
+                                    sr::StrategyKind::LiTeng, sr::StrategyKind::OffCenter};
+  auto run = [&](int i) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(60, seed + static_cast<std::uint64_t>(i)));
+    sr::RefineParams params;
+    params.strategy = kinds[i];
+    sr::refine(dt, params);
+    std::vector<double> xyz;
+    for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v)
+      if (dt.in_mesh(v)) xyz.insert(xyz.end(), dt.point(v), dt.point(v) + 3);
+    return xyz;
+  };
+  std::vector<std::vector<double>> alone, together(4);
+  for (int i = 0; i < 4; ++i) alone.push_back(run(i));
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) threads.emplace_back([&, i] { together[static_cast<std::size_t>(i)] = run(i); });
+  for (std::thread& t : threads) t.join();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(alone[static_cast<std::size_t>(i)].size(), 3u * 100);
+    EXPECT_EQ(together[static_cast<std::size_t>(i)], alone[static_cast<std::size_t>(i)])
+        << sr::strategy_name(kinds[i]) << " (seed " << seed << ")";
   }
 }
 

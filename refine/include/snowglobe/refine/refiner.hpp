@@ -259,6 +259,8 @@ using EventLog = std::vector<InsertionEvent>;
 // of the predicates' range (2^180). At its bottom, a Steiner point's coordinate below
 // 2^-140 is 0 (a strategy's point beyond 2^180 is outside the domain), so there meshes
 // can part from the scaled-up ones.
+// Threads: separate meshes can be refined on separate threads at once, with the results
+// they get one after another (the caches are per thread); a mesh takes one thread.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log = nullptr);
 
