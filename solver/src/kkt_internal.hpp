@@ -2014,7 +2014,8 @@ inline std::optional<UnitScaled> unit_scaled(const Problem& p) {
 }
 inline SolverResult scaled_back(SolverResult r, const UnitScaled& u) {
   for (double& x : r.point) x = std::ldexp(x, u.k);
-  r.value_lo = std::ldexp(r.value_lo, u.k + u.kw);
+  // (A value past the doubles keeps a true lower bound: the largest double, not inf.)
+  r.value_lo = std::min(std::ldexp(r.value_lo, u.k + u.kw), std::numeric_limits<double>::max());
   r.value_hi = std::ldexp(r.value_hi, u.k + u.kw);
   return r;
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -657,6 +658,14 @@ TEST(KktEnumerator, WeightedPlaneAnswersScaleWithPowersOfTwo) {
     }
   }
   EXPECT_GT(optimal, instances / 2);
+  // A value past the doubles: the enclosure still holds it, [largest double, inf].
+  ss::Problem big;
+  big.add_weighted_plane({1, 0, 0}, 0, 0x1p1000);
+  big.set_feasible_region(big.inside(big.add_ball({0, 0, 0}, 0x1p40)));
+  const ss::SolverResult r = ss::solve_branch_and_bound(big);
+  ASSERT_EQ(r.status, Status::Optimal);
+  EXPECT_EQ(r.value_lo, std::numeric_limits<double>::max());
+  EXPECT_EQ(r.value_hi, std::numeric_limits<double>::infinity());
 }
 
 TEST(KktEnumerator, RandomSnowGlobesAgainstDenseSampling) {
