@@ -494,7 +494,12 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
   const int opp = smallest_facet(t.p.data());
-  globe_ = snow_globe(t.p.data(), opp, params.rho_bar);
+  // The globe of a bound a relative 2^-40 below rho_bar: the tet it makes with the facet
+  // has rho at most that, so it is good however its rho is rounded. On the exact globe
+  // the optimum often lies on the sphere (rho = rho_bar, up to rounding): on the README
+  // example 64 tets ended within 1e-12 of 1.4, and 9 of them evaluated at or above 1.4
+  // with their vertices in another order (the same mesh read back from its .node file).
+  globe_ = snow_globe(t.p.data(), opp, params.rho_bar * (1 - 0x1p-40));
   // Without a snow globe (section 5.2.1): the spindle torus of the shortest edge, whose
   // interior is where the next round finds a snow globe. `globe_` is then its bounding
   // ball (centred at the edge's midpoint, radius s + r), used only to gather sites and
