@@ -855,6 +855,31 @@ TEST(Refiner, SeparateMeshesRefineOnSeparateThreadsAsInSequence) {
   }
 }
 
+// A refined mesh read back (the same points in the same order: the same tets, their
+// vertices in another order) meets the bounds, and refining it again inserts nothing.
+// The snow globe used to leave tets on its sphere, rho = rho_bar up to rounding, which
+// evaluated above the bound in another vertex order.
+TEST(Refiner, AMeshReadBackMeetsTheBoundsAndIsNotRefinedAgain) {
+  const std::uint64_t seed = st::test_seed(93);
+  for (sr::StrategyKind kind : {sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(1000, seed));
+    sr::RefineParams params;
+    params.strategy = kind;
+    const sr::RefineResult first = sr::refine(dt, params);
+    ASSERT_EQ(first.quality.poor_rho, 0u);
+    std::vector<double> xyz;
+    for (sc::VertexId v = 0; v < dt.vertex_capacity(); ++v)
+      if (dt.in_mesh(v)) xyz.insert(xyz.end(), dt.point(v), dt.point(v) + 3);
+    sc::Delaunay back;
+    back.insert_range(xyz);
+    const sr::FinalQuality q = sr::measure_quality(back, params);
+    EXPECT_EQ(q.poor_rho, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+    EXPECT_EQ(q.slivers, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+    EXPECT_EQ(sr::refine(back, params).stats.steiner, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+  }
+}
+
 TEST(Refiner, RejectsBadParameters) {
   sc::Delaunay dt;
   dt.insert_range(box_points(5, 1));
