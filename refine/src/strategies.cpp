@@ -172,9 +172,11 @@ bool add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
 // search region (inside both balls): its slab meets both, and one of its balls each.
 // off: fr's plane's distance to the picking centre. The slab grows with sigma.
 bool region_meets(ForbiddenRegion& fr, double sigma, const Ball& pick, const Ball& globe, double& off) {
-  // (forbidden_region's own expression, so that the slab is the same to the bit.)
+  // (forbidden_region's own expression, so that the slab is the same to the bit, for a
+  // bound a relative 2^-40 above sigma: a point on the slab's boundary makes a tet whose
+  // sigma is above sigma_bar however it is rounded, as the globe's margin does for rho.)
   const double lg = fr.shortest_edge;
-  fr.half_width = 3.0 * sigma * lg * lg * lg / fr.area;
+  fr.half_width = 3.0 * (sigma * (1 + 0x1p-40)) * lg * lg * lg / fr.area;
   off = std::fabs(fr.normal[0] * pick.centre[0] + fr.normal[1] * pick.centre[1] + fr.normal[2] * pick.centre[2] - fr.offset);
   const double off_globe = std::fabs(fr.normal[0] * globe.centre[0] + fr.normal[1] * globe.centre[1] +
                                      fr.normal[2] * globe.centre[2] - fr.offset);

@@ -858,7 +858,8 @@ TEST(Refiner, SeparateMeshesRefineOnSeparateThreadsAsInSequence) {
 // A refined mesh read back (the same points in the same order: the same tets, their
 // vertices in another order) meets the bounds, and refining it again inserts nothing.
 // The snow globe used to leave tets on its sphere, rho = rho_bar up to rounding, which
-// evaluated above the bound in another vertex order.
+// evaluated above the bound in another vertex order, and tets on forbidden regions'
+// boundaries, sigma = sigma_bar up to rounding.
 TEST(Refiner, AMeshReadBackMeetsTheBoundsAndIsNotRefinedAgain) {
   const std::uint64_t seed = st::test_seed(93);
   for (sr::StrategyKind kind : {sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
@@ -876,6 +877,16 @@ TEST(Refiner, AMeshReadBackMeetsTheBoundsAndIsNotRefinedAgain) {
     const sr::FinalQuality q = sr::measure_quality(back, params);
     EXPECT_EQ(q.poor_rho, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
     EXPECT_EQ(q.slivers, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+    // No tet within rounding of either bound (the margins put the globe's sphere a
+    // relative 2^-40 inside rho_bar and the slabs' boundaries that far beyond sigma_bar).
+    std::size_t near = 0;
+    back.for_each_finite_tet([&](sc::TetId t) {
+      const sc::VertexId* v = back.vertices(t);
+      const sr::TetQuality tq = sr::tet_quality(back.point(v[0]), back.point(v[1]), back.point(v[2]), back.point(v[3]));
+      near += std::fabs(tq.rho - params.rho_bar) < 1e-13 * params.rho_bar ||
+              std::fabs(tq.sigma - params.sigma_bar) < 1e-13 * params.sigma_bar;
+    });
+    EXPECT_EQ(near, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
     EXPECT_EQ(sr::refine(back, params).stats.steiner, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
   }
 }
