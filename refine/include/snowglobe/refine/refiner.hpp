@@ -256,9 +256,11 @@ using EventLog = std::vector<InsertionEvent>;
 // bounds are then not met there, and the final quality says so. No benchmark input or
 // bundled surface comes near the floor.
 // Scale: the mesh of an input scaled by a power of two is the mesh scaled, up to the top
-// of the predicates' range (2^180). At its bottom, a Steiner point's coordinate below
-// 2^-140 is 0 (a strategy's point beyond 2^180 is outside the domain), so there meshes
-// can part from the scaled-up ones.
+// of the predicates' range (2^180). A Steiner point's coordinate below 2^-140 is 0 (and
+// a strategy's point beyond 2^180 is outside the domain), so meshes can part from the
+// scaled-up ones near the range's bottom: for a domain across a coordinate plane, once
+// its size is below about 2^-87, since rounding leaves coordinates of about 2^-53 of
+// the size next to the plane (a cylinder around the z axis parted at 2^-89).
 // Threads: separate meshes can be refined on separate threads at once, with the results
 // they get one after another (the caches are per thread); a mesh takes one thread.
 // Cost: O(log n) queue work per insertion plus the strategy's placement.
