@@ -282,7 +282,7 @@ class CircumcenterStrategy final : public SteinerStrategy {
 
 // Üngör's off-centre, in 3D on the smallest facet f: on the line from f's circumcentre
 // towards the tet's circumcentre (the line normal to f), the point x where the tet (f, x)
-// has radius-edge ratio exactly rho_bar — its circumsphere the sphere of radius
+// has radius-edge ratio rho_bar (a hair below) — its circumsphere the sphere of radius
 // rho_bar l_f through f's circumcircle, x at its far pole — when that is nearer to f than
 // the circumcentre; else the circumcentre.
 class OffCenterStrategy final : public SteinerStrategy {
@@ -298,7 +298,10 @@ class OffCenterStrategy final : public SteinerStrategy {
     double rf;
     if (!triangle_circumcircle(f[0], f[1], f[2], cc, rf)) return circumcentre_of(t);
     const double lf = std::sqrt(std::min({dist2(f[0], f[1]), dist2(f[1], f[2]), dist2(f[0], f[2])}));
-    const double big = ctx.params.rho_bar * lf;
+    // A relative 2^-40 below rho_bar, as the snow globe: at rho_bar itself the tet (f, x)
+    // is on the bound up to rounding (29 tets of the README example's mesh, 8 of them
+    // poor when read back in another vertex order).
+    const double big = ctx.params.rho_bar * (1 - 0x1p-40) * lf;
     if (rf >= big) return circumcentre_of(t);
     const double far = std::sqrt(big * big - rf * rf) + big;
     const double to_c = dist(cc.data(), t.circumcentre.data());

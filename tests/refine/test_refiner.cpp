@@ -859,10 +859,12 @@ TEST(Refiner, SeparateMeshesRefineOnSeparateThreadsAsInSequence) {
 // vertices in another order) meets the bounds, and refining it again inserts nothing.
 // The snow globe used to leave tets on its sphere, rho = rho_bar up to rounding, which
 // evaluated above the bound in another vertex order, and tets on forbidden regions'
-// boundaries, sigma = sigma_bar up to rounding.
+// boundaries, sigma = sigma_bar up to rounding; the off-centre put its points where
+// rho = rho_bar.
 TEST(Refiner, AMeshReadBackMeetsTheBoundsAndIsNotRefinedAgain) {
   const std::uint64_t seed = st::test_seed(93);
-  for (sr::StrategyKind kind : {sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
+  for (sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                                sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
     sc::Delaunay dt;
     dt.insert_range(box_points(1000, seed));
     sr::RefineParams params;
@@ -876,7 +878,9 @@ TEST(Refiner, AMeshReadBackMeetsTheBoundsAndIsNotRefinedAgain) {
     back.insert_range(xyz);
     const sr::FinalQuality q = sr::measure_quality(back, params);
     EXPECT_EQ(q.poor_rho, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
-    EXPECT_EQ(q.slivers, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+    if (kind != sr::StrategyKind::Circumcenter && kind != sr::StrategyKind::OffCenter) {  // (they leave slivers)
+      EXPECT_EQ(q.slivers, 0u) << sr::strategy_name(kind) << " (seed " << seed << ")";
+    }
     // No tet within rounding of either bound (the margins put the globe's sphere a
     // relative 2^-40 inside rho_bar and the slabs' boundaries that far beyond sigma_bar).
     std::size_t near = 0;
