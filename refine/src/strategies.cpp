@@ -16,6 +16,17 @@ namespace {
 using core::TetId;
 using core::VertexId;
 
+// Constructions aimed exactly at a bound leave tets on it up to rounding, which another
+// order of the tet's vertices evaluates on the wrong side (a mesh read back from its
+// files then fails its bounds, and in the run such tets went back to the queue): the
+// snow globe's sphere (rho = rho_bar), the forbidden regions' slab boundaries (sigma =
+// sigma_bar) and the off-centre (rho = rho_bar). They aim this far inside instead, a
+// relative margin far above the rounding of the quality measures (a few ulps) and far
+// below anything a bound means. Measured on the README example: 64 tets within 1e-12 of
+// rho_bar 1.4 (9 poor read back) and 15 of sigma_bar with the snow globe, 29 (8 poor)
+// with the off-centre; none with the margin.
+constexpr double kBoundMargin = 0x1p-40;
+
 // Circumballs of the tets one placement problem looks at, keyed by tet, in an
 // open-addressing table kept per thread: a problem looks at a few hundred tets, and a
 // node-based map allocated for each (a tenth of building the problem). Entries of
@@ -173,10 +184,9 @@ bool add_boundary_constraints(const core::Delaunay& mesh, const BoundaryView& bo
 // off: fr's plane's distance to the picking centre. The slab grows with sigma.
 bool region_meets(ForbiddenRegion& fr, double sigma, const Ball& pick, const Ball& globe, double& off) {
   // (forbidden_region's own expression, so that the slab is the same to the bit, for a
-  // bound a relative 2^-40 above sigma: a point on the slab's boundary makes a tet whose
-  // sigma is above sigma_bar however it is rounded, as the globe's margin does for rho.)
+  // bound kBoundMargin above sigma.)
   const double lg = fr.shortest_edge;
-  fr.half_width = 3.0 * (sigma * (1 + 0x1p-40)) * lg * lg * lg / fr.area;
+  fr.half_width = 3.0 * (sigma * (1 + kBoundMargin)) * lg * lg * lg / fr.area;
   off = std::fabs(fr.normal[0] * pick.centre[0] + fr.normal[1] * pick.centre[1] + fr.normal[2] * pick.centre[2] - fr.offset);
   const double off_globe = std::fabs(fr.normal[0] * globe.centre[0] + fr.normal[1] * globe.centre[1] +
                                      fr.normal[2] * globe.centre[2] - fr.offset);
@@ -298,10 +308,7 @@ class OffCenterStrategy final : public SteinerStrategy {
     double rf;
     if (!triangle_circumcircle(f[0], f[1], f[2], cc, rf)) return circumcentre_of(t);
     const double lf = std::sqrt(std::min({dist2(f[0], f[1]), dist2(f[1], f[2]), dist2(f[0], f[2])}));
-    // A relative 2^-40 below rho_bar, as the snow globe: at rho_bar itself the tet (f, x)
-    // is on the bound up to rounding (29 tets of the README example's mesh, 8 of them
-    // poor when read back in another vertex order).
-    const double big = ctx.params.rho_bar * (1 - 0x1p-40) * lf;
+    const double big = ctx.params.rho_bar * (1 - kBoundMargin) * lf;
     if (rf >= big) return circumcentre_of(t);
     const double far = std::sqrt(big * big - rf * rf) + big;
     const double to_c = dist(cc.data(), t.circumcentre.data());
@@ -401,7 +408,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     auto attempt = [&](double sigma, bool forbid, bool first) -> std::optional<Point3> {
       auto pp = builder.problem(sigma, forbid, std::numeric_limits<std::size_t>::max());
       if (first) {
-        const bool globe = snow_globe(t.p.data(), smallest_facet(t.p.data()), ctx.params.rho_bar).has_value();
+        const bool globe =
+            snow_globe(t.p.data(), smallest_facet(t.p.data()), ctx.params.rho_bar * (1 - kBoundMargin)).has_value();
         if (globe) ++st.snow_globes_built;
         else ++st.snow_globes_absent;
         if (pp && pp->torus) ++st.torus_fallbacks;
@@ -499,12 +507,8 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
   pick_ = picking_region(t.p.data(), params.gamma, params.delta);
   if (!pick_) return;
   const int opp = smallest_facet(t.p.data());
-  // The globe of a bound a relative 2^-40 below rho_bar: the tet it makes with the facet
-  // has rho at most that, so it is good however its rho is rounded. On the exact globe
-  // the optimum often lies on the sphere (rho = rho_bar, up to rounding): on the README
-  // example 64 tets ended within 1e-12 of 1.4, and 9 of them evaluated at or above 1.4
-  // with their vertices in another order (the same mesh read back from its .node file).
-  globe_ = snow_globe(t.p.data(), opp, params.rho_bar * (1 - 0x1p-40));
+  // (The optimum often lies on the globe's sphere: kBoundMargin.)
+  globe_ = snow_globe(t.p.data(), opp, params.rho_bar * (1 - kBoundMargin));
   // Without a snow globe (section 5.2.1): the spindle torus of the shortest edge, whose
   // interior is where the next round finds a snow globe. `globe_` is then its bounding
   // ball (centred at the edge's midpoint, radius s + r), used only to gather sites and
