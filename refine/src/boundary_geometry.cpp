@@ -238,6 +238,21 @@ void scaled(mpz_t out, double x, int e0) {
 }
 }  // namespace
 
+void project_to_plane(const double* a, const double* b, const double* c, P3& p) {
+  if (predicates::orient3d(a, b, c, p.data()) == predicates::Sign::Zero) return;
+  // The step along the normal N = (b - a) x (c - a) is s N with s = N.(p - a) / N.N, in
+  // rationals: a normal rounded in doubles is tilted by its triangle's condition times
+  // the rounding (thin triangles are common among subfacets), and the point would land
+  // on the tilted plane, its distance from p times that tilt away. With s exact and
+  // rounded once, p ends within a few ulps of the plane.
+  const RV u = rsub(b, a), v = rsub(c, a), n = cross(u, v);
+  const Rational nn = dot(n, n);
+  if (nn == 0) return;  // (collinear: no plane)
+  const Rational step = dot(n, rsub(p.data(), a)) / nn;
+  const double sd = solver::to_double(step);
+  for (int k = 0; k < 3; ++k) p[static_cast<std::size_t>(k)] -= sd * solver::to_double(n[static_cast<std::size_t>(k)]);
+}
+
 bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
   if (predicates::orient3d(a, b, c, p.data()) == predicates::Sign::Zero) return true;
   // Solve the plane equation for the coordinate with the largest normal component,

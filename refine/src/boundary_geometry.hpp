@@ -26,4 +26,12 @@ bool snap_to_line(const double* a, const double* b, P3& p);
 // found within a few ulps of p.
 bool snap_to_plane(const double* a, const double* b, const double* c, P3& p);
 
+// p moved to its orthogonal projection onto the plane of abc, rounded (within a few ulps
+// of the plane), unless p lies on the plane exactly (orient3d). abc not collinear. A
+// circumcentre of points a rounding error (or a coplanarity tolerance) off their
+// facet's plane is off it by more, most where it lies outside its triangle: without
+// the projection, facet splits built on such points drift further from the plane at
+// every generation, and snap_to_plane, which looks a few ulps around p, fails on them.
+void project_to_plane(const double* a, const double* b, const double* c, P3& p);
+
 }  // namespace snowglobe::refine::detail

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #include "boundary_geometry.hpp"
 #include "domain.hpp"
@@ -436,6 +437,54 @@ TEST(BoundaryGeometry, SnapToPlaneEqualsThePlainSearch) {
   std::printf("%d of %d points snapped onto their plane\n", found, cases);
   EXPECT_GT(found, cases / 10);
   EXPECT_LT(found, cases);
+}
+
+// project_to_plane puts a point that is off its plane by anything from an ulp to a
+// hundredth of the scale within a few ulps of it (the exact distance, in rationals:
+// |orient| / |n|), leaves points on the plane exactly where they are, and keeps the
+// point's position along the plane. Planes in general position and axis-parallel, at
+// scales from 2^-120 to 2^150.
+TEST(BoundaryGeometry, ProjectToPlaneLandsWithinAFewUlps) {
+  const std::uint64_t seed = snowglobe::testing::test_seed(34);
+  snowglobe::testing::Rng rng(seed);
+  double worst = 0;  // the largest distance after projection, in ulps of the scale
+  for (int t = 0; t < 3000; ++t) {
+    const int e = static_cast<int>(rng.integer(-120, 150));
+    auto pt = [&](double* x) {
+      for (int k = 0; k < 3; ++k) x[k] = std::ldexp(rng.uniform(-1, 1), e);
+    };
+    double a[3], b[3], c[3];
+    pt(a), pt(b), pt(c);
+    if (t % 5 == 0) a[2] = b[2] = c[2] = std::ldexp(0.375, e);  // axis-parallel: exact
+    const R3 A = lift(a), n = [&] {
+      const R3 u = sub(lift(b), A), v = sub(lift(c), A);
+      return R3{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    }();
+    const double n_len = std::sqrt(snowglobe::solver::to_double(dot(n, n)));
+    // A point of the plane (the centroid, rounded), moved along the normal by h.
+    std::array<double, 3> p;
+    for (int k = 0; k < 3; ++k) p[static_cast<std::size_t>(k)] = (a[k] + b[k] + c[k]) / 3;
+    const double h = std::ldexp(1.0, e) * std::pow(10.0, -static_cast<double>(rng.integer(2, 16)));
+    for (int k = 0; k < 3; ++k) p[static_cast<std::size_t>(k)] += h * snowglobe::solver::to_double(n[static_cast<std::size_t>(k)]) / n_len;
+    const std::array<double, 3> before = p;
+    snowglobe::refine::detail::project_to_plane(a, b, c, p);
+    const double d = std::fabs(snowglobe::solver::to_double(dot(sub(lift(p.data()), A), n))) / n_len;
+    const double ulp = std::ldexp(std::numeric_limits<double>::epsilon(), e);
+    worst = std::max(worst, d / ulp);
+    ASSERT_LE(d, 4 * ulp) << "seed " << seed << ", case " << t << ": " << d << " from the plane";
+    // The motion is along the normal: by about h, not sideways.
+    const double moved = std::hypot(p[0] - before[0], p[1] - before[1], p[2] - before[2]);
+    ASSERT_LE(moved, h + 8 * ulp) << "seed " << seed << ", case " << t;
+    // On the plane exactly: unchanged.
+    std::array<double, 3> on = {a[0], a[1], a[2]};
+    snowglobe::refine::detail::project_to_plane(a, b, c, on);
+    ASSERT_EQ(on, (std::array<double, 3>{a[0], a[1], a[2]})) << "case " << t;
+    if (t % 5 == 0) {
+      EXPECT_EQ(d, 0.0) << "an axis-parallel plane's projection is exact, case " << t;
+    }
+  }
+  std::printf("seed %llu: farthest from the plane after projection %.2f ulps of the scale\n",
+              static_cast<unsigned long long>(seed), worst);
 }
 
 namespace {

@@ -656,6 +656,82 @@ TEST(Refiner, FaceGridRotatedAboutThreeAxes) {
   expect_rotation_changes_little(plain, rotated);
 }
 
+// A 3 x 3 x 3 grid jittered by 1e-6: its faces fold by more than the coplanarity
+// tolerance, so each is several facets that meet almost flat, and boundary points can
+// seldom be placed exactly on them. A facet split is the circumcentre of a subfacet
+// whose vertices are a rounding error (or, for input points put on the facet, the
+// tolerance) off the facet's plane, and off it by more: its triangle's tilt times its
+// distance from the triangle. Left there, each generation of splits built on the last
+// drifted further (8e-5 below a face after four), the tets between such points counted
+// as flat boundary tets, and the mesh written lost a 1e-5 share of the domain's volume,
+// its boundary no longer the hull's surface. The split is projected onto the plane first.
+TEST(Refiner, FacetSplitsStayOnTheirFacetsPlane) {
+  // (Found by a volume oracle over random inputs: the grid 0.1 + 0.5 (i, j, k), each
+  // coordinate moved by up to 0, 1e-12, 1e-9 or 1e-6 at random. Jittered grids often run
+  // away at this tolerance, splitting segments, as the fold note says; this one ends.)
+  const std::vector<double> xyz = {
+      0.1, 0.1, 0.09999999934191282,
+      0.09999999999944478, 0.1, 0.6,
+      0.1000000003025865, 0.09999914248801656, 1.1,
+      0.10000000000069229, 0.6000008153403572, 0.09999955560565073,
+      0.1000008316836849, 0.6000002667553073, 0.6,
+      0.09999999958518413, 0.6, 1.1,
+      0.1, 1.099999999712847, 0.10000000000064684,
+      0.10000065038626377, 1.1, 0.6,
+      0.0999992350137581, 1.1000000008365092, 1.0999999999990266,
+      0.6000000004063909, 0.09999999999904328, 0.1,
+      0.5999999991501405, 0.1, 0.6000000004712275,
+      0.5999999999994413, 0.10000000005947682, 1.1000000009190938,
+      0.6, 0.6, 0.1,
+      0.6000000755591017, 0.5999996648479868, 0.6,
+      0.5999999999990846, 0.6000000009290434, 1.099999697474057,
+      0.6000000004079945, 1.099999423956168, 0.1,
+      0.6000000000003969, 1.0999999999993115, 0.5999999999999618,
+      0.5999999999998233, 1.1, 1.100000491098323,
+      1.1, 0.1, 0.09999999901719474,
+      1.1000000007237054, 0.09999993677735029, 0.5999999999991354,
+      1.0999990342240256, 0.09999999999903396, 1.1,
+      1.1, 0.5999999999994035, 0.09999999999998693,
+      1.0999999999991834, 0.6, 0.5999999992453551,
+      1.1, 0.6, 1.1000000000003969,
+      1.1, 1.0999995132863485, 0.1000000000001914,
+      1.100000000696806, 1.0999999999998635, 0.6000000000976994,
+      1.1, 1.1, 1.1,
+  };
+  for (int run = 0; run < 3; ++run) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.strategy = run == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
+    params.boundary_constraints = run != 2;  // (the run the oracle flagged)
+    params.max_steiner = 30'000;
+    sr::EventLog log;
+    const sr::RefineResult r = sr::refine(dt, params, &log);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    // Every facet split within a few ulps of a face of the hull: the grid's faces are the
+    // planes 0.1 and 1.1 up to the jitter, and their pieces tilt by at most about 4e-6.
+    double worst = 0;
+    std::size_t splits = 0;
+    for (const sr::InsertionEvent& e : log) {
+      if (e.branch != sr::Branch::FacetSplit) continue;
+      ++splits;
+      double off = std::numeric_limits<double>::infinity();
+      for (double x : e.point) off = std::min({off, std::fabs(x - 0.1), std::fabs(x - 1.1)});
+      worst = std::max(worst, off);
+    }
+    const double share = flat_volume_share(dt, r);
+    std::printf("%s%s: %zu facet splits, the farthest %.3g from its face plane; %zu flat boundary tets, %.3g of the volume\n",
+                sr::strategy_name(params.strategy), run == 2 ? " without boundary constraints" : "", splits, worst,
+                r.flat_boundary_tets.size(), share);
+    EXPECT_GT(splits, 100u);
+    EXPECT_LT(worst, 1e-5);  // the jitter and the pieces' tilt over the face's size
+    // Flat boundary tets are at most the coplanarity tolerance thick (domain.hpp): at most
+    // that times the surface, 6, and the diagonal, sqrt 3, of the unit volume.
+    EXPECT_LT(share, 6 * params.coplanar_tolerance * std::sqrt(3.0));
+  }
+}
+
 // A refined mesh refined again to stricter bounds, as a CGAL user refines a c3t3 twice:
 // the second run reads its domain off a hull that now holds the first run's boundary
 // points (on a rotated box, a rounding error off their facets) and must find the same
