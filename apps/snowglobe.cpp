@@ -58,7 +58,8 @@ constexpr const char* kUsage =
     "      T: hull triangles within T times the bounding-box diagonal of one plane form\n"
     "      one facet (default 1e-8, as TetGen's -T; 0: exactly coplanar ones only, where\n"
     "      rounded input such as a rotated box may refine without end), and input points\n"
-    "      that close to a facet or a segment are put on it.\n"
+    "      that close to a facet or a segment are put on it. A positive T is raised to\n"
+    "      16 ulps of the largest coordinate when that is more (the input's precision).\n"
     "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
     "      statistics and the final quality; -o writes PREFIX.node/.ele/.face (.face: the\n"
@@ -305,9 +306,13 @@ int run_mesh(const std::vector<std::string>& args) {
   const rf::FinalQuality& q = r.quality;
   std::printf("input       %s: %zu points, convex hull domain: %llu facets, %llu segments", input.c_str(), points.size(),
               static_cast<unsigned long long>(st.facets), static_cast<unsigned long long>(st.segments));
-  if (st.facet_pieces != st.facets)
-    std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g)",
-                static_cast<unsigned long long>(st.facet_pieces), params.coplanar_tolerance);
+  const bool raised = st.coplanar_tolerance > params.coplanar_tolerance;
+  if (st.facet_pieces != st.facets) {
+    std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g",
+                static_cast<unsigned long long>(st.facet_pieces), st.coplanar_tolerance);
+    if (raised) std::printf(", raised from %g to 16 ulps of the largest coordinate", params.coplanar_tolerance);
+    std::printf(")");
+  }
   std::printf("\n");
   if (st.flat_folds > 0) {
     // Facets this close to coplanar are rounded input more often than geometry, and their
@@ -376,6 +381,12 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<unsigned long long>(st.solver_approximate), st.solver_seconds);
   std::printf("mesh        %zu vertices, %zu tets (%zu flat boundary tets left out)\n", q.vertices, q.tets,
               r.flat_boundary_tets.size());
+  // (RefineStats::boundary_area_excess: the flat tets left out move it by far less.)
+  if (st.boundary_unpaired_edges > 0 || std::fabs(st.boundary_area_excess) > std::max(1e-6, 10 * st.coplanar_tolerance))
+    std::printf("cracks      the mesh's boundary is not the hull's surface: %llu of its edges without exactly one "
+                "opposite partner, its area %.4g times the hull's (flat boundary tets between domain tets, where "
+                "facets meet flat within the rounding or the coplanarity tolerance)\n",
+                static_cast<unsigned long long>(st.boundary_unpaired_edges), 1 + st.boundary_area_excess);
   std::printf("quality     dihedral [%.2f, %.2f] deg, max rho %.4f, min sigma %.5f (normalised %.4f)\n",
               q.min_dihedral_deg, q.max_dihedral_deg, q.max_rho, q.min_sigma, q.min_sigma_normalized);
   // Circumcentre-like strategies do not remove slivers: their bounds are rho_bar's.

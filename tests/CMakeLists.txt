@@ -113,6 +113,15 @@ add_test(NAME cli.mesh_fold_far_merged COMMAND snowglobe_cli mesh ${CMAKE_CURREN
   --coplanar-tolerance 1e-6 --check)
 set_tests_properties(cli.mesh_fold_far_merged PROPERTIES
   PASS_REGULAR_EXPRESSION "bounds      met.*check       valid" TIMEOUT 60 LABELS cli)
+# A 1e-3 box at 5e5 from the origin (31 points; fuzzing, 2026-12-24): an ulp there is
+# 5.8e-11, more than the default tolerance of its diagonal, and rounding folds two faces
+# by about one. Taken apart, the near-flat facets left cracks in the mesh written; the
+# tolerance is raised to the coordinates' precision, and the summary says so.
+add_test(NAME cli.mesh_tolerance_raised_to_the_precision COMMAND snowglobe_cli mesh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/small_box_far.xyz --strategy snowglobe-angle --rho 2 --check)
+set_tests_properties(cli.mesh_tolerance_raised_to_the_precision PROPERTIES
+  PASS_REGULAR_EXPRESSION "convex hull domain: 6 facets, 12 segments \\(grown from 10 exactly planar pieces within the coplanarity tolerance [0-9.e+-]+, raised from 1e-08 to 16 ulps of the largest coordinate\\).*bounds      met.*check       valid"
+  FAIL_REGULAR_EXPRESSION "note  " TIMEOUT 60 LABELS cli)
 # 20 random points in a 6.8 x 6.7 x 7e-5 slab (fuzzing): the facets of its top (and of
 # its bottom) meet nearly flat because the slab is thin, and a tolerance that merged them
 # would flatten the hull (refinement then stops on a flat hull): the note says so

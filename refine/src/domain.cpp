@@ -27,7 +27,20 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY;
   flat_folds_ = 0;
   diagonal_ = bounding_diagonal(mesh);
-  const double limit = coplanar_tolerance * diagonal_;
+  // At least the coordinates' own precision (kPrecisionUlps ulps of the largest
+  // magnitude): a small domain far from the origin has hull triangles that rounding
+  // folds by more than tolerance * diagonal, and facets that far apart cannot be told
+  // from rounding. Taken apart, such a fold is a segment across a face, near-flat
+  // pieces on either side that Steiner points rounded by an ulp no longer tell apart:
+  // tets with four vertices of one piece ended up between domain tets, left out as flat,
+  // and the mesh written had cracks (a 1e-3 box at 5e5 from the origin, 16% of its
+  // boundary area twice).
+  double largest = 0;
+  for (VertexId v = 0; v < mesh.vertex_capacity(); ++v)
+    if (mesh.in_mesh(v))
+      for (int k = 0; k < 3; ++k) largest = std::max(largest, std::fabs(mesh.point(v)[k]));
+  const double limit = coplanar_tolerance > 0 ? std::max(coplanar_tolerance * diagonal_, std::ldexp(largest, -kPrecisionBits)) : 0.0;
+  tolerance_ = diagonal_ > 0 ? limit / diagonal_ : 0.0;
   std::vector<TetId> ghosts;
   std::unordered_map<TetId, int> index;
   for (TetId t = 0; t < mesh.tet_capacity(); ++t)

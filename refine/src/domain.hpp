@@ -135,9 +135,13 @@ class PairTable {
 
 class Domain {
  public:
+  // The coplanarity tolerance's floor: 2^-kPrecisionBits of the largest coordinate
+  // magnitude, 16 ulps (init).
+  static constexpr int kPrecisionBits = 48;
   // Reads facets and segments from the hull of mesh (dimension 3). coplanar_tolerance
   // (>= 0; 0: exactly coplanar only): relative to the bounding-box diagonal, how far off
-  // a facet's plane its hull triangles may be. O(n log n) for n input vertices (with a
+  // a facet's plane its hull triangles may be; when positive, at least the floor above.
+  // O(n log n) for n input vertices (with a
   // tolerance, a few more rounds over their neighbours).
   void init(const core::Delaunay& mesh, double coplanar_tolerance = 0);
 
@@ -274,6 +278,9 @@ class Domain {
   double fold_distance() const { return diagonal_ > 0 ? fold_distance_ / diagonal_ : 0.0; }
   double fold_width() const { return diagonal_ > 0 ? fold_width_ / diagonal_ : INFINITY; }
   double diagonal() const { return diagonal_; }  // of the input's bounding box
+  // The coplanarity tolerance init applied, relative to the diagonal (its argument, or
+  // the floor when that is larger).
+  double tolerance() const { return tolerance_; }
 
  private:
   using Plane = std::array<std::array<double, 3>, 3>;
@@ -286,7 +293,7 @@ class Domain {
   std::vector<int> piece_facet_;
   PairTable subsegments_;
   std::size_t near_vertices_ = 0;
-  double fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY, diagonal_ = 0;
+  double fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY, diagonal_ = 0, tolerance_ = 0;
   std::size_t flat_folds_ = 0;
   // The input's triangulation, kept when the hull has many facets (kWalkFacets): its
   // hull is the domain, exactly, whatever the refinement's rounded boundary points do

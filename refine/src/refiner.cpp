@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <snowglobe/predicates/orient.hpp>
@@ -184,10 +185,13 @@ class Engine {
       ~DebugChecksOff() { m.set_debug_checks(false); }
     } debug_checks_off{m_};
     domain_.init(m_, p_.coplanar_tolerance);
+    hull_area_ = 0;
+    for (const core::FaceRecord& f : core::hull_faces(m_)) hull_area_ += area(f);
     stats_.protected_vertices = domain_.num_protected();
     stats_.protected_segments = domain_.num_sharp_segments();
     stats_.facets = domain_.num_facets();
     stats_.facet_pieces = domain_.num_pieces();
+    stats_.coplanar_tolerance = domain_.tolerance();
     stats_.segments = domain_.num_segments();
     stats_.points_put_on_facets = domain_.num_near_vertices();
     stats_.fold_sine = domain_.fold_sine();
@@ -220,12 +224,15 @@ class Engine {
     // on it: no domain is left to refine, and the empty mesh would meet every bound.
     if (!all.empty() && std::none_of(all.begin(), all.end(), [&](TetId t) { return domain_tet(t); })) {
       char tol[32];
-      std::snprintf(tol, sizeof tol, "%g", p_.coplanar_tolerance);
-      throw core::DegenerateInputError("refine: the convex hull is flat within the coplanarity tolerance " + std::string(tol) +
-                                       " (relative to the bounding-box diagonal): its triangles form " +
-                                       std::to_string(domain_.num_facets()) + " facet" + (domain_.num_facets() == 1 ? "" : "s") +
-                                       " and all " + std::to_string(all.size()) +
-                                       " tets lie on one; a smaller coplanarity tolerance keeps the thin hull's facets apart");
+      std::snprintf(tol, sizeof tol, "%g", domain_.tolerance());
+      const bool raised = domain_.tolerance() > p_.coplanar_tolerance;
+      throw core::DegenerateInputError(
+          "refine: the convex hull is flat within the coplanarity tolerance " + std::string(tol) +
+          " (relative to the bounding-box diagonal" + (raised ? "; raised to 16 ulps of the largest coordinate" : "") +
+          "): its triangles form " + std::to_string(domain_.num_facets()) + " facet" + (domain_.num_facets() == 1 ? "" : "s") +
+          " and all " + std::to_string(all.size()) + " tets lie on one; " +
+          (raised ? "the hull is thinner than its coordinates' precision (tolerance 0 takes only exactly coplanar triangles as one facet)"
+                  : "a smaller coplanarity tolerance keeps the thin hull's facets apart"));
     }
     // Subsegments through input points that were put on the boundary (a hair inside the
     // hull) need not be edges of the mesh yet: missing ones are split like any other.
@@ -272,6 +279,7 @@ class Engine {
         result.boundary_faces.push_back({{a, c, b}, domain_.common_facet(abc, 3) + 1});
       }
     });
+    check_boundary(result.boundary_faces);
     result.stats = stats_;
     result.quality = measure_quality(m_, p_, result.flat_boundary_tets);
     return result;
@@ -678,6 +686,29 @@ class Engine {
       refuse(k);  // (as a segment's split point that is a vertex already)
   }
 
+  // RefineStats::boundary_unpaired_edges and boundary_area_excess. O(boundary faces).
+  double area(const core::FaceRecord& f) const {
+    const double *p = m_.point(f.v[0]), *q = m_.point(f.v[1]), *r = m_.point(f.v[2]);
+    const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, w[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+    return 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
+  }
+  void check_boundary(const std::vector<core::FaceRecord>& faces) {
+    std::unordered_map<std::uint64_t, std::uint32_t> directed;
+    directed.reserve(3 * faces.size());
+    double total = 0;
+    for (const core::FaceRecord& f : faces) {
+      total += area(f);
+      for (int i = 0; i < 3; ++i) ++directed[std::uint64_t{f.v[static_cast<std::size_t>(i)]} << 32 | f.v[static_cast<std::size_t>((i + 1) % 3)]];
+    }
+    std::uint64_t unpaired = 0;
+    for (const auto& [e, n] : directed) {
+      const auto back = directed.find((e & 0xffffffffu) << 32 | e >> 32);
+      unpaired += n != 1 || back == directed.end() || back->second != 1;
+    }
+    stats_.boundary_unpaired_edges = unpaired;
+    stats_.boundary_area_excess = hull_area_ > 0 ? total / hull_area_ - 1 : 0.0;
+  }
+
   // Whether k was not refused before.
   bool refuse(const Key3& k) {
     const bool fresh = refused_.insert(k).second;
@@ -829,6 +860,7 @@ class Engine {
   std::vector<Key3> at_risk_;
   double pushed_min_ = kInf;
   double size_floor_ = 0;
+  double hull_area_ = 0;  // the input hull's surface area (check_boundary)
   const double min_dihedral_ = p_.min_dihedral_deg * (std::numbers::pi / 180.0);
   const double cos_min_dihedral_ = std::cos(min_dihedral_), sin_min_dihedral_ = std::sin(min_dihedral_);
 };

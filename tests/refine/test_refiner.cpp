@@ -183,6 +183,8 @@ TEST_P(EveryStrategy, MeetsTheBoundsAndStaysDelaunay) {
   ASSERT_TRUE(report.valid()) << report.summary();
   check_inside_box(dt, 1, 1, 1);
   check_box_boundary(dt, r, 1, 1, 1);
+  EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+  EXPECT_LT(std::fabs(r.stats.boundary_area_excess), 1e-12) << "the unit cube's boundary has area 6";
   check_log(log, params);
 }
 
@@ -431,6 +433,23 @@ TEST(Refiner, HullFlatWithinTheToleranceIsAnError) {
   const sr::RefineResult r = sr::refine(dt, params);
   EXPECT_EQ(r.stats.facets, 6u);
   EXPECT_TRUE(r.budget_exhausted);
+  // 2^20 from the origin the floor, 16 ulps of the coordinates (3.7e-9), decides: the
+  // slab, 4 ulps thick there, is flat whatever positive tolerance is asked for, and the
+  // error says so; 0 takes it apart.
+  for (double& x : xyz) x += 1048576;
+  sc::Delaunay far;
+  far.insert_range(xyz);
+  try {
+    sr::refine(far, params);
+    FAIL() << "a hull thinner than its coordinates' precision was refined";
+  } catch (const sc::DegenerateInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("raised to 16 ulps of the largest coordinate"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("tolerance 0"), std::string::npos) << e.what();
+  }
+  params.coplanar_tolerance = 0;
+  const sr::RefineResult exact = sr::refine(far, params);
+  EXPECT_EQ(exact.stats.coplanar_tolerance, 0.0);
+  EXPECT_GE(exact.stats.facets, 6u);
 }
 
 // A dihedral bound of 25 degrees is one no placement meets here: each insertion leaves
@@ -606,6 +625,8 @@ void expect_box_refined(const sc::Delaunay& dt, const sr::RefineResult& r) {
   EXPECT_EQ(r.stats.unfixable, 0u);
   EXPECT_TRUE(sc::check_validity(dt).valid());
   EXPECT_LT(flat_volume_share(dt, r), 1e-12);
+  EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+  EXPECT_LT(std::fabs(r.stats.boundary_area_excess), 1e-9);
 }
 
 // Refines the points plain and the same points rotated (rotated_inputs.hpp), each to
@@ -729,7 +750,101 @@ TEST(Refiner, FacetSplitsStayOnTheirFacetsPlane) {
     // Flat boundary tets are at most the coplanarity tolerance thick (domain.hpp): at most
     // that times the surface, 6, and the diagonal, sqrt 3, of the unit volume.
     EXPECT_LT(share, 6 * params.coplanar_tolerance * std::sqrt(3.0));
+    EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+    EXPECT_LT(std::fabs(r.stats.boundary_area_excess), 1e-6);
   }
+}
+
+namespace {
+double area(const sc::Delaunay& dt, const std::array<sc::VertexId, 3>& v) {
+  const double *a = dt.point(v[0]), *b = dt.point(v[1]), *c = dt.point(v[2]);
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  return 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
+}
+}  // namespace
+
+// A 1e-3 box at 5e5 from the origin, its points rounded there (an ulp is 5.8e-11, and
+// the default tolerance, 1e-8 of the diagonal, 1.3e-11): rounding folds two of its faces
+// by about an ulp, so each was two facets meeting flat within 2.3e-6 degrees, and the
+// Steiner points rounded onto either no longer told them apart. Tets whose vertices all
+// belonged to one of them, left out as flat boundary tets, lay between domain tets: the
+// mesh written had cracks, its boundary 21% more area than the box. The tolerance is
+// now at least the coordinates' precision, and merges the folds: six facets, and the
+// boundary written is the hull's surface, each edge in two of its triangles.
+TEST(Refiner, ASmallDomainFarFromTheOriginHasNoCracks) {
+  const std::vector<double> xyz = {
+      -500000.0, -500000.0, -500000.0,
+      -499999.9998760042, -499999.9995598452, -499999.9997977902,
+      -499999.99957691465, -499999.9999967846, -500000.0002664366,
+      -499999.9994529188, -499999.9995566298, -500000.0000642268,
+      -500000.000235847, -499999.99976282194, -500000.0003716487,
+      -500000.0001118512, -499999.9993226672, -500000.0001694389,
+      -499999.99981276173, -499999.99975960655, -500000.0006380853,
+      -499999.9996887659, -499999.9993194518, -500000.0004358755,
+      -499999.9998616026, -499999.99961054884, -499999.99992761627,
+      -499999.99998421216, -499999.9997614191, -500000.00038067723,
+      -499999.99993487255, -499999.999480892, -500000.00003929244,
+      -499999.9995710129, -499999.99976330495, -500000.0001288094,
+      -499999.999904523, -499999.9999488564, -500000.00013412896,
+      -500000.00009876455, -499999.9995995959, -500000.00033222424,
+      -499999.9996701761, -499999.9998424794, -500000.0003126965,
+      -500000.00006291963, -499999.9997384726, -500000.00039363693,
+      -499999.9998053046, -499999.9993975458, -500000.00021621934,
+      -499999.9998521519, -499999.9995071249, -500000.0003957219,
+      -499999.9996233238, -499999.9996188085, -500000.0002511463,
+      -499999.9998540375, -499999.9995921209, -500000.00019492017,
+      -499999.9997737157, -499999.9997946467, -500000.00038288283,
+      -499999.9996947952, -499999.9995568534, -500000.00018142606,
+      -499999.99971639254, -499999.99985025695, -500000.0004784528,
+      -499999.9998092932, -499999.99985652836, -500000.0002422897,
+      -500000.0000229723, -499999.9997502972, -500000.00024244544,
+      -499999.99975657195, -499999.999866908, -500000.0002200428,
+      -499999.99965696735, -499999.9999599814, -500000.00021374266,
+      -499999.99999790994, -499999.99967832334, -500000.0001063411,
+      -499999.9998584824, -499999.99940069014, -500000.0002832263,
+      -499999.99985903554, -499999.99969779846, -499999.999998471,
+      -499999.9995813947, -499999.9996214273, -500000.0000554595,
+  };
+  sc::Delaunay dt;
+  dt.insert_range(xyz);
+  double hull_area = 0;
+  for (const sc::FaceRecord& f : sc::hull_faces(dt)) hull_area += area(dt, f.v);
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::SnowGlobeAngle;  // the run a volume and area oracle flagged
+  params.rho_bar = 2;
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_FALSE(r.budget_exhausted);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
+  EXPECT_GT(r.stats.coplanar_tolerance, params.coplanar_tolerance);
+  EXPECT_EQ(r.stats.facets, 6u);
+  EXPECT_EQ(r.quality.poor_rho, 0u);
+  double boundary_area = 0;
+  std::map<std::pair<sc::VertexId, sc::VertexId>, int> edges;  // directed
+  for (const sc::FaceRecord& f : r.boundary_faces) {
+    boundary_area += area(dt, f.v);
+    for (int i = 0; i < 3; ++i) ++edges[{f.v[static_cast<std::size_t>(i)], f.v[static_cast<std::size_t>((i + 1) % 3)]}];
+  }
+  std::size_t unpaired = 0;
+  for (const auto& [e, n] : edges) unpaired += n != 1 || !edges.count({e.second, e.first});
+  std::printf("%zu boundary triangles, area %.9g of the hull's %.9g; tolerance applied %.3g\n", r.boundary_faces.size(),
+              boundary_area, hull_area, r.stats.coplanar_tolerance);
+  EXPECT_EQ(unpaired, 0u) << "the boundary is a closed surface";
+  EXPECT_NEAR(boundary_area / hull_area, 1.0, 1e-6) << "and it is the hull's surface, once";
+  // The engine's own check says the same.
+  EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+  EXPECT_NEAR(r.stats.boundary_area_excess, boundary_area / hull_area - 1, 1e-12);
+  // Taken apart exactly (tolerance 0, no floor), the folds come back, and so do the
+  // cracks: the check reports them.
+  sc::Delaunay exact;
+  exact.insert_range(xyz);
+  params.coplanar_tolerance = 0;
+  const sr::RefineResult cracked = sr::refine(exact, params);
+  std::printf("tolerance 0: %llu facets, %llu unpaired boundary edges, boundary area %.4g times the hull's\n",
+              static_cast<unsigned long long>(cracked.stats.facets),
+              static_cast<unsigned long long>(cracked.stats.boundary_unpaired_edges), 1 + cracked.stats.boundary_area_excess);
+  EXPECT_GT(cracked.stats.facets, 6u);
+  EXPECT_GT(cracked.stats.boundary_unpaired_edges, 0u);
+  EXPECT_GT(cracked.stats.boundary_area_excess, 0.1);
 }
 
 // A refined mesh refined again to stricter bounds, as a CGAL user refines a c3t3 twice:

@@ -95,7 +95,9 @@ struct RefineParams {
   // thin box). Input points this close to a facet (or a segment) are put on it: rounding
   // leaves grid points meant for a rotated box's faces a hair inside the hull. Tets
   // thinner than this between the facet and the true hull are left out as flat boundary
-  // tets.
+  // tets. A positive tolerance is at least 16 ulps of the largest coordinate magnitude:
+  // facets of a small domain far from the origin that differ by less cannot be told
+  // from rounding (RefineStats::coplanar_tolerance says what was applied).
   double coplanar_tolerance = 1e-8;
   std::size_t max_steiner = 5'000'000;  // insertion budget
   std::uint64_t seed = 1;               // Li–Teng's random points
@@ -153,6 +155,9 @@ struct RefineStats {
   // The domain read off the hull: facets, the exactly planar pieces they were grown
   // from (more than facets when RefineParams::coplanar_tolerance merged some), segments.
   std::uint64_t facets = 0, facet_pieces = 0, segments = 0;
+  // The coplanarity tolerance applied (relative to the bounding-box diagonal): the
+  // parameter, or the coordinates' precision when that is coarser (RefineParams).
+  double coplanar_tolerance = 0;
   // Input points within the coplanarity tolerance of a facet they were not a vertex of
   // (interior points a rounding error inside the hull among them), put on it.
   std::uint64_t points_put_on_facets = 0;
@@ -177,6 +182,16 @@ struct RefineStats {
   std::uint64_t boundary_splits_refused = 0;  // splits given up (circumcentre beyond the domain, adjacent doubles)
   std::uint64_t boundary_points_rounded = 0;  // boundary points a rounding error off their facet/segment
   std::uint64_t unfixable = 0;                // poor tets given up (refused splits around them)
+  // Whether RefineResult::boundary_faces is the hull's surface, checked at the end:
+  // directed edges of its triangles without exactly one opposite partner (0 for a closed
+  // surface), and its area over the hull's, less 1 (within 1e-6 of 0, or of 10 times the
+  // coplanarity tolerance, when it is the hull's; the flat boundary tets left out change
+  // it by about their thickness times the segments' length). Where facets meet flat
+  // within the rounding (tolerance 0 on rounded input, or a tolerance near a thin
+  // domain's thickness) a flat tet can lie between domain tets, and the mesh written
+  // then has a crack there: an unpaired edge where it opens, twice its area where not.
+  std::uint64_t boundary_unpaired_edges = 0;
+  double boundary_area_excess = 0;
   // The size floor: min(2^-40 of the bounding-box diagonal, 2^-10 of the input's shortest
   // edge), or 2^-44 of the largest coordinate magnitude (256 ulps) when that is more.
   // Poor tets with a shorter shortest edge are left as they are (counted as they are
