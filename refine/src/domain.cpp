@@ -27,14 +27,14 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY;
   flat_folds_ = 0;
   diagonal_ = bounding_diagonal(mesh);
-  // At least the coordinates' own precision (kPrecisionUlps ulps of the largest
-  // magnitude): a small domain far from the origin has hull triangles that rounding
+  // At least the coordinates' own precision (2^-kPrecisionBits of the largest magnitude,
+  // 16 ulps): a small domain far from the origin has hull triangles that rounding
   // folds by more than tolerance * diagonal, and facets that far apart cannot be told
   // from rounding. Taken apart, such a fold is a segment across a face, near-flat
   // pieces on either side that Steiner points rounded by an ulp no longer tell apart:
   // tets with four vertices of one piece ended up between domain tets, left out as flat,
-  // and the mesh written had cracks (a 1e-3 box at 5e5 from the origin, 16% of its
-  // boundary area twice).
+  // and the mesh written had cracks (a 1e-3 box at 5e5 from the origin: its boundary
+  // had 21% more area than the box).
   double largest = 0;
   for (VertexId v = 0; v < mesh.vertex_capacity(); ++v)
     if (mesh.in_mesh(v))

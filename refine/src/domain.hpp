@@ -141,8 +141,8 @@ class Domain {
   // Reads facets and segments from the hull of mesh (dimension 3). coplanar_tolerance
   // (>= 0; 0: exactly coplanar only): relative to the bounding-box diagonal, how far off
   // a facet's plane its hull triangles may be; when positive, at least the floor above.
-  // O(n log n) for n input vertices (with a
-  // tolerance, a few more rounds over their neighbours).
+  // O(n log n) for n input vertices (with a tolerance, a few more rounds over their
+  // neighbours).
   void init(const core::Delaunay& mesh, double coplanar_tolerance = 0);
 
   // near: a vertex next to v (where its insertion was hinted), whose whereabouts in the

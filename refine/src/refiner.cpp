@@ -686,12 +686,12 @@ class Engine {
       refuse(k);  // (as a segment's split point that is a vertex already)
   }
 
-  // RefineStats::boundary_unpaired_edges and boundary_area_excess. O(boundary faces).
   double area(const core::FaceRecord& f) const {
     const double *p = m_.point(f.v[0]), *q = m_.point(f.v[1]), *r = m_.point(f.v[2]);
     const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, w[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
     return 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
   }
+  // RefineStats::boundary_unpaired_edges and boundary_area_excess. O(boundary faces).
   void check_boundary(const std::vector<core::FaceRecord>& faces) {
     std::unordered_map<std::uint64_t, std::uint32_t> directed;
     directed.reserve(3 * faces.size());
