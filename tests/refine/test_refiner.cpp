@@ -847,6 +847,114 @@ TEST(Refiner, ASmallDomainFarFromTheOriginHasNoCracks) {
   EXPECT_GT(cracked.stats.boundary_area_excess, 0.1);
 }
 
+// The mesh fills its domain and nothing else, whatever the hull: the domain tets'
+// volume is the input hull's, up to the flat boundary tets left out (at most the
+// tolerance thick, or a few ulps of the coordinates: their area times that), and the
+// boundary written is a closed surface of the hull's area. Random hulls of the kinds
+// that place boundary points off their facets (rotated boxes, spheres, points a hair off
+// a tet's faces, cylinders, grids jittered by 1e-12 and 1e-9, and rotated 1e-3 boxes at
+// 5e5 from the origin), at scales 1e-3..1e3 and away from the origin, every strategy. (The oracle that found the drifting facet
+// splits and the cracks of FacetSplitsStayOnTheirFacetsPlane and
+// ASmallDomainFarFromTheOriginHasNoCracks.)
+TEST(Refiner, RandomHullsAreFilledAndBoundedExactlyByTheirSurface) {
+  const std::uint64_t seed = st::test_seed(2612);
+  st::Rng rng(seed);
+  auto volume6 = [](const double* a, const double* b, const double* c, const double* d) {
+    const long double u[3] = {static_cast<long double>(b[0]) - a[0], static_cast<long double>(b[1]) - a[1], static_cast<long double>(b[2]) - a[2]};
+    const long double v[3] = {static_cast<long double>(c[0]) - a[0], static_cast<long double>(c[1]) - a[1], static_cast<long double>(c[2]) - a[2]};
+    const long double w[3] = {static_cast<long double>(d[0]) - a[0], static_cast<long double>(d[1]) - a[1], static_cast<long double>(d[2]) - a[2]};
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+  };
+  const sr::StrategyKind kinds[] = {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                                    sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle};
+  const int runs = static_cast<int>(st::scaled(40));
+  for (int run = 0; run < runs; ++run) {
+    const int kind = run % 7;
+    const int n = static_cast<int>(rng.integer(8, 30));
+    std::vector<double> xyz;
+    if (kind == 0 || kind == 6) {  // a box rotated about two axes, interior points (6: far from the origin)
+      xyz = box_points(static_cast<std::size_t>(n), rng.integer(0, 1 << 30), 1, rng.uniform(0.3, 1), rng.uniform(0.3, 1));
+      st::rotate(xyz, rng.uniform(0, 6.28), rng.uniform(0, 6.28));
+    } else if (kind == 1) {  // points on a sphere
+      while (xyz.size() < 3 * static_cast<std::size_t>(n)) {
+        const double p[3] = {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+        const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        if (len > 1 || len < 0.1) continue;
+        for (double c : p) xyz.push_back(c / len);
+      }
+    } else if (kind == 2) {  // a tet, points a hair off (or on) its faces z = 0
+      xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+      for (int i = 0; i < n; ++i) {
+        double a = rng.uniform(), b = rng.uniform();
+        if (a + b > 1) a = 1 - a, b = 1 - b;
+        const double off[] = {0, 1e-10, 1e-7, 1e-4};
+        xyz.insert(xyz.end(), {a, b, off[rng.integer(0, 3)]});
+      }
+    } else if (kind == 3) {  // a cylinder: two regular polygons, interior points
+      const int m = static_cast<int>(rng.integer(3, 10));
+      const double h = rng.uniform(0.1, 2);
+      for (int i = 0; i < m; ++i)
+        for (double z : {0.0, h}) xyz.insert(xyz.end(), {std::cos(2 * std::numbers::pi * i / m), std::sin(2 * std::numbers::pi * i / m), z});
+      for (int i = 0; i < n / 3; ++i) xyz.insert(xyz.end(), {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0, h)});
+    } else {  // a 3 x 3 x 3 grid, each coordinate jittered by 0, 1e-12 or 1e-9 at random
+      for (int i = 0; i < 27; ++i)
+        for (int c : {i % 3, i / 3 % 3, i / 9})
+          xyz.push_back(0.5 * c + (kind == 4 ? 1e-12 : 1e-9) * rng.uniform(-1, 1) * static_cast<double>(rng.integer(0, 1)));
+    }
+    const double scales[] = {1e-3, 1, 1e3}, offsets[] = {0, 0.1, -50};
+    double scale = scales[rng.integer(0, 2)], offset = offsets[rng.integer(0, 2)] * scale;
+    if (kind == 6) scale = 1e-3, offset = -5e5;  // an ulp there is 6e-8 of the box
+    for (double& x : xyz) x = x * scale + offset;
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    long double hull = 0;
+    dt.for_each_finite_tet([&](sc::TetId t) {
+      const sc::VertexId* v = dt.vertices(t);
+      hull += volume6(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    });
+    sr::RefineParams params;
+    params.strategy = kinds[run % 5];
+    params.max_steiner = 4000;
+    const sr::RefineResult r = sr::refine(dt, params);
+    ASSERT_TRUE(sc::check_validity(dt).valid()) << "seed " << seed << ", run " << run;
+    long double domain = 0;
+    double largest = 0;
+    std::size_t next_flat = 0;
+    dt.for_each_finite_tet([&](sc::TetId t) {
+      const sc::VertexId* v = dt.vertices(t);
+      for (int i = 0; i < 4; ++i)
+        for (int k = 0; k < 3; ++k) largest = std::max(largest, std::fabs(dt.point(v[i])[k]));
+      if (std::binary_search(r.flat_boundary_tets.begin(), r.flat_boundary_tets.end(), t)) {
+        ++next_flat;
+        return;
+      }
+      domain += volume6(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
+    });
+    EXPECT_EQ(next_flat, r.flat_boundary_tets.size());
+    double area = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (const sc::FaceRecord& f : sc::hull_faces(dt)) {
+      const double *a = dt.point(f.v[0]), *b = dt.point(f.v[1]), *c = dt.point(f.v[2]);
+      const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      area += 0.5 * std::hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
+      for (const double* p : {a, b, c})
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    }
+    const double diagonal = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+    const double thickness = std::max(r.stats.coplanar_tolerance * diagonal, 4096 * largest * std::numeric_limits<double>::epsilon());
+    const double lost = static_cast<double>(hull - domain) / 6;
+    const bool ok = std::fabs(lost) <= area * thickness;
+    if (!ok || run % 8 == 0)
+      std::printf("seed %llu, run %d (kind %d, %s, %zu points, scale %g, offset %g): %zu Steiner points, volume lost %.3g of %.3g "
+                  "(bound %.3g), %llu unpaired boundary edges, boundary area %+.3g\n",
+                  static_cast<unsigned long long>(seed), run, kind, sr::strategy_name(params.strategy), xyz.size() / 3, scale,
+                  offset, static_cast<std::size_t>(r.stats.steiner), lost, static_cast<double>(hull) / 6, area * thickness,
+                  static_cast<unsigned long long>(r.stats.boundary_unpaired_edges), r.stats.boundary_area_excess);
+    EXPECT_TRUE(ok) << "seed " << seed << ", run " << run << ": the domain tets miss " << lost << " of the hull's volume";
+    EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u) << "seed " << seed << ", run " << run;
+    EXPECT_LT(std::fabs(r.stats.boundary_area_excess), std::max(1e-6, 10 * r.stats.coplanar_tolerance)) << "seed " << seed << ", run " << run;
+  }
+}
+
 // A refined mesh refined again to stricter bounds, as a CGAL user refines a c3t3 twice:
 // the second run reads its domain off a hull that now holds the first run's boundary
 // points (on a rotated box, a rounding error off their facets) and must find the same
