@@ -240,17 +240,53 @@ void scaled(mpz_t out, double x, int e0) {
 
 void project_to_plane(const double* a, const double* b, const double* c, P3& p) {
   if (predicates::orient3d(a, b, c, p.data()) == predicates::Sign::Zero) return;
-  // The step along the normal N = (b - a) x (c - a) is s N with s = N.(p - a) / N.N, in
-  // rationals: a normal rounded in doubles is tilted by its triangle's condition times
-  // the rounding (thin triangles are common among subfacets), and the point would land
-  // on the tilted plane, its distance from p times that tilt away. With s exact and
-  // rounded once, p ends within a few ulps of the plane.
-  const RV u = rsub(b, a), v = rsub(c, a), n = cross(u, v);
-  const Rational nn = dot(n, n);
-  if (nn == 0) return;  // (collinear: no plane)
-  const Rational step = dot(n, rsub(p.data(), a)) / nn;
-  const double sd = solver::to_double(step);
-  for (int k = 0; k < 3; ++k) p[static_cast<std::size_t>(k)] -= sd * solver::to_double(n[static_cast<std::size_t>(k)]);
+  // The step is -(D / |N|^2) N with N = (b - a) x (c - a) and D = N.(p - a), both exact
+  // (integers in units of 2^e0, as in snap_to_plane; rationals reduced by a gcd at every
+  // operation cost 4% of refining a surface sample's hull), rounded once each: a normal
+  // rounded in doubles is tilted by its triangle's condition times the rounding (thin
+  // triangles are common among subfacets), and the point would land on the tilted
+  // plane, its distance from p times the tilt away. So p ends within an ulp or so of
+  // the plane. In units: N is 2^(2 e0), D 2^(3 e0), |N|^2 2^(4 e0), the step 2^e0.
+  int e0 = std::numeric_limits<int>::max();
+  for (const double* x : {a, b, c, static_cast<const double*>(p.data())})
+    for (int q = 0; q < 3; ++q) {
+      std::int64_t X;
+      int E;
+      split_double(x[q], X, E);
+      e0 = std::min(e0, E);
+    }
+  if (e0 == std::numeric_limits<int>::max()) return;  // every coordinate 0
+  thread_local PlaneScratch z;
+  for (int q = 0; q < 3; ++q) {
+    scaled(z.A[q], a[q], e0);
+    scaled(z.U[q], b[q], e0);
+    mpz_sub(z.U[q], z.U[q], z.A[q]);
+    scaled(z.V[q], c[q], e0);
+    mpz_sub(z.V[q], z.V[q], z.A[q]);
+  }
+  for (int q = 0; q < 3; ++q) {  // N = U x V
+    const int r = (q + 1) % 3, s = (q + 2) % 3;
+    mpz_mul(z.N[q], z.U[r], z.V[s]);
+    mpz_mul(z.t, z.U[s], z.V[r]);
+    mpz_sub(z.N[q], z.N[q], z.t);
+  }
+  mpz_set_ui(z.D, 0);   // D = N.(p - a)
+  mpz_set_ui(z.m, 0);   // |N|^2
+  for (int q = 0; q < 3; ++q) {
+    scaled(z.t, p[static_cast<std::size_t>(q)], e0);
+    mpz_sub(z.t, z.t, z.A[q]);
+    mpz_addmul(z.D, z.N[q], z.t);
+    mpz_addmul(z.m, z.N[q], z.N[q]);
+  }
+  if (mpz_sgn(z.m) == 0) return;  // (collinear: no plane)
+  long ed, em;
+  const double d = mpz_get_d_2exp(&ed, z.D), m = mpz_get_d_2exp(&em, z.m);  // (truncated: within an ulp)
+  for (int q = 0; q < 3; ++q) {
+    if (mpz_sgn(z.N[q]) == 0) continue;
+    long en;
+    const double n = mpz_get_d_2exp(&en, z.N[q]);
+    p[static_cast<std::size_t>(q)] -= std::ldexp(d * n / m, static_cast<int>(std::clamp<long>(ed + en - em + e0, -3000, 3000)));
+  }
 }
 
 bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
