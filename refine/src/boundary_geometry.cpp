@@ -236,6 +236,30 @@ void scaled(mpz_t out, double x, int e0) {
   mpz_set_si(out, static_cast<long>(X));
   if (X != 0) mpz_mul_2exp(out, out, static_cast<mp_bitcnt_t>(E - e0));
 }
+// e0 = min(e0, the exponent of x's least significant bit) (0 leaves it).
+void lower_exponent(double x, int& e0) {
+  std::int64_t X;
+  int E;
+  split_double(x, X, E);
+  e0 = std::min(e0, E);
+}
+// In units of 2^e0 (e0 at most every coordinate's exponent): A = a, U = b - a, V = c - a
+// and the normal N = U x V, exact integers.
+void plane_integers(const double* a, const double* b, const double* c, int e0, PlaneScratch& z) {
+  for (int q = 0; q < 3; ++q) {
+    scaled(z.A[q], a[q], e0);
+    scaled(z.U[q], b[q], e0);
+    mpz_sub(z.U[q], z.U[q], z.A[q]);
+    scaled(z.V[q], c[q], e0);
+    mpz_sub(z.V[q], z.V[q], z.A[q]);
+  }
+  for (int q = 0; q < 3; ++q) {
+    const int r = (q + 1) % 3, s = (q + 2) % 3;
+    mpz_mul(z.N[q], z.U[r], z.V[s]);
+    mpz_mul(z.t, z.U[s], z.V[r]);
+    mpz_sub(z.N[q], z.N[q], z.t);
+  }
+}
 }  // namespace
 
 void project_to_plane(const double* a, const double* b, const double* c, P3& p) {
@@ -249,27 +273,10 @@ void project_to_plane(const double* a, const double* b, const double* c, P3& p) 
   // the plane. In units: N is 2^(2 e0), D 2^(3 e0), |N|^2 2^(4 e0), the step 2^e0.
   int e0 = std::numeric_limits<int>::max();
   for (const double* x : {a, b, c, static_cast<const double*>(p.data())})
-    for (int q = 0; q < 3; ++q) {
-      std::int64_t X;
-      int E;
-      split_double(x[q], X, E);
-      e0 = std::min(e0, E);
-    }
+    for (int q = 0; q < 3; ++q) lower_exponent(x[q], e0);
   if (e0 == std::numeric_limits<int>::max()) return;  // every coordinate 0
   thread_local PlaneScratch z;
-  for (int q = 0; q < 3; ++q) {
-    scaled(z.A[q], a[q], e0);
-    scaled(z.U[q], b[q], e0);
-    mpz_sub(z.U[q], z.U[q], z.A[q]);
-    scaled(z.V[q], c[q], e0);
-    mpz_sub(z.V[q], z.V[q], z.A[q]);
-  }
-  for (int q = 0; q < 3; ++q) {  // N = U x V
-    const int r = (q + 1) % 3, s = (q + 2) % 3;
-    mpz_mul(z.N[q], z.U[r], z.V[s]);
-    mpz_mul(z.t, z.U[s], z.V[r]);
-    mpz_sub(z.N[q], z.N[q], z.t);
-  }
+  plane_integers(a, b, c, e0, z);
   mpz_set_ui(z.D, 0);   // D = N.(p - a)
   mpz_set_ui(z.m, 0);   // |N|^2
   for (int q = 0; q < 3; ++q) {
@@ -308,29 +315,11 @@ bool snap_to_plane(const double* a, const double* b, const double* c, P3& p) {
   // try; the division is done only for those that pass. (Exactly the tries, order and
   // answer of the search in rationals it replaces.)
   int e0 = std::numeric_limits<int>::max();
-  auto lower = [&](double x) {
-    std::int64_t X;
-    int E;
-    split_double(x, X, E);
-    e0 = std::min(e0, E);
-  };
-  for (int q = 0; q < 3; ++q) lower(a[q]), lower(b[q]), lower(c[q]);
-  for (int i = 0; i < W; ++i) lower(v1[i]), lower(v2[i]);
+  for (int q = 0; q < 3; ++q) lower_exponent(a[q], e0), lower_exponent(b[q], e0), lower_exponent(c[q], e0);
+  for (int i = 0; i < W; ++i) lower_exponent(v1[i], e0), lower_exponent(v2[i], e0);
   if (e0 == std::numeric_limits<int>::max()) e0 = 0;  // every coordinate 0
   thread_local PlaneScratch z;
-  for (int q = 0; q < 3; ++q) {
-    scaled(z.A[q], a[q], e0);
-    scaled(z.U[q], b[q], e0);
-    mpz_sub(z.U[q], z.U[q], z.A[q]);
-    scaled(z.V[q], c[q], e0);
-    mpz_sub(z.V[q], z.V[q], z.A[q]);
-  }
-  for (int q = 0; q < 3; ++q) {  // N = U x V
-    const int r = (q + 1) % 3, s = (q + 2) % 3;
-    mpz_mul(z.N[q], z.U[r], z.V[s]);
-    mpz_mul(z.t, z.U[s], z.V[r]);
-    mpz_sub(z.N[q], z.N[q], z.t);
-  }
+  plane_integers(a, b, c, e0, z);
   if (mpz_sgn(z.N[k]) == 0) return false;  // (a degenerate triangle)
   mpz_mul(z.D, z.N[0], z.A[0]);
   mpz_addmul(z.D, z.N[1], z.A[1]);
