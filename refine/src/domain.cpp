@@ -234,6 +234,16 @@ void Domain::group_pieces(const core::Delaunay& mesh, const std::vector<TetId>& 
       }
     }
   }
+  facet_pieces_.assign(facet_plane_.size(), {});
+  facet_units_.assign(facet_plane_.size(), {});
+  std::vector<std::size_t> count(facet_plane_.size(), 0);
+  for (std::size_t p = 0; p < np; ++p) ++count[static_cast<std::size_t>(piece_facet_[p])];
+  for (std::size_t p = 0; p < np; ++p) {
+    const auto f = static_cast<std::size_t>(piece_facet_[p]);
+    if (count[f] < 2) continue;
+    facet_pieces_[f].push_back(static_cast<int>(p));
+    facet_units_[f].emplace_back(piece_plane_[p]);
+  }
 }
 
 double Domain::bounding_diagonal(const core::Delaunay& mesh) {
@@ -624,6 +634,28 @@ bool Domain::inside_or_on(const double* x, int skip, VertexId near) const {
     }
   }
   return all_below(x, skip);
+}
+
+const std::array<std::array<double, 3>, 3>& Domain::surface_plane(int f, const double* x) const {
+  const auto uf = static_cast<std::size_t>(f);
+  if (facet_pieces_[uf].empty()) return facet_plane_[uf];
+  const std::vector<UnitPlane>& units = facet_units_[uf];
+  auto height = [x](const UnitPlane& u) {
+    return u.n[0] * (x[0] - u.o[0]) + u.n[1] * (x[1] - u.o[1]) + u.n[2] * (x[2] - u.o[2]);
+  };
+  // Over f every piece's plane is within the tolerance of the seed's (its corners are);
+  // beyond f's edges a tilted piece's (a sliver of nearly collinear points along an edge)
+  // rises away, and is not the surface there: only planes within twice the tolerance of
+  // the seed's at x count, and the seed's always does.
+  const double seed = height(UnitPlane(facet_plane_[uf]));
+  const double band = 2 * tolerance_ * diagonal_;
+  const Plane* best = &facet_plane_[uf];
+  double top = seed;
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    const double h = height(units[i]);
+    if (h > top && h - seed <= band) top = h, best = &piece_plane_[static_cast<std::size_t>(facet_pieces_[uf][i])];
+  }
+  return *best;
 }
 
 int Domain::piece_facet_of(const VertexId* v) const {

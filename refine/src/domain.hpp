@@ -21,9 +21,11 @@
 // exactly coplanar groups ("pieces") are grown, across hull edges, into the facet of
 // the largest piece not yet taken while every vertex of the next piece is within
 // tolerance * the input's bounding-box diagonal of that piece's plane. The pieces'
-// planes still define the domain exactly (the hull tests below); a facet's plane, for
-// points placed on it, is its seed piece's, and the tets between rounded facet points
-// and the true hull are flat as above, of a thickness at most the tolerance. Likewise
+// planes still define the domain exactly (the hull tests below); a point placed on a
+// facet goes onto the piece under it (surface_plane), so onto the hull's surface, and
+// the tets between facet points on different pieces are flat as above, of a thickness
+// at most the tolerance. (A facet's own plane, its seed piece's, decides the fold
+// notes, which input points are on it and the placement problems' half-spaces.) Likewise
 // input points within the tolerance of a facet (grid points meant for a rotated box's
 // faces, which rounding leaves a hair inside the hull) are on it, and those within it
 // of a segment split the segment there.
@@ -180,6 +182,17 @@ class Domain {
   std::size_t num_facets() const { return facet_plane_.size(); }
   // Three input points spanning facet f's plane, oriented so the domain is negative.
   const std::array<std::array<double, 3>, 3>& facet_plane(int f) const { return facet_plane_[static_cast<std::size_t>(f)]; }
+  // The plane of the hull's surface over x, for x near facet f: of f's pieces whose
+  // planes pass within twice the tolerance of the seed's at x (all do over f; beyond its
+  // edges tilted ones rise away), the one x lies highest above or least below -- the
+  // convex hull's supporting piece there (decided in doubles: when two pieces tie to
+  // rounding, either is the surface to that rounding). Where a Steiner point for f
+  // goes, rather than onto f's seed plane, which
+  // lies up to the tolerance below the rest of a merged facet: points on it there dent
+  // the boundary, and next to a facet meeting f nearly flat (not merged) a dent turns a
+  // tet across the two facets outside the hull -- a domain tet, not flat (its vertices
+  // on two facets), and a crack. facet_plane(f) itself when f is one piece. O(pieces of f).
+  const std::array<std::array<double, 3>, 3>& surface_plane(int f, const double* x) const;
   // The exactly coplanar groups of hull triangles: their planes bound the domain (the
   // tests above), and each belongs to one facet (several when nearly coplanar).
   std::size_t num_pieces() const { return piece_plane_.size(); }
@@ -291,6 +304,9 @@ class Domain {
   std::vector<Plane> facet_plane_;
   std::vector<Plane> piece_plane_;
   std::vector<int> piece_facet_;
+  // Per facet of several pieces, the pieces and their unit planes (empty for one piece).
+  std::vector<std::vector<int>> facet_pieces_;
+  std::vector<std::vector<UnitPlane>> facet_units_;
   PairTable subsegments_;
   std::size_t near_vertices_ = 0;
   double fold_sine_ = INFINITY, fold_distance_ = 0, fold_width_ = INFINITY, diagonal_ = 0, tolerance_ = 0;

@@ -654,7 +654,7 @@ class Engine {
       return;
     }
     if (below_floor(r, k)) return;
-    const auto& plane = domain_.facet_plane(facet);
+    const auto& plane = domain_.surface_plane(facet, cc.data());
     detail::project_to_plane(plane[0].data(), plane[1].data(), plane[2].data(), cc);
     if (!detail::snap_to_plane(plane[0].data(), plane[1].data(), plane[2].data(), cc)) ++stats_.boundary_points_rounded;
     if (domain_.in_protected_ball(cc.data())) {

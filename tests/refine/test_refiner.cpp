@@ -755,6 +755,138 @@ TEST(Refiner, FacetSplitsStayOnTheirFacetsPlane) {
   }
 }
 
+// A 3 x 3 x 3 grid of side 7.3 jittered by up to 6e-6: some of its faces are several
+// exactly planar pieces merged into one facet (within the tolerance, 1.26e-7 here), next
+// to facets that meet them flat within 2.1e-6 degrees but are not merged. Facet splits
+// went onto a merged facet's seed plane, which lies up to the tolerance below its other
+// pieces (1.5e-9 here): they dented the boundary, a dent beside the unmerged fold
+// turned a tet across the two facets outside the hull, and as its vertices were on two
+// facets it stayed in the domain. Every strategy's mesh had cracks (90-114 boundary
+// edges without one opposite partner) and 184-246 poor tets. Splits now go onto the
+// piece under them, the hull's surface.
+TEST(Refiner, MergedFacetSplitsLieOnTheHullsSurface) {
+  // (Found by the volume and area oracle of RandomHullsAreFilledAndBoundedExactlyByTheirSurface
+  // over session 24's random inputs: the grid 7.3 (i, j, k) / 2, each coordinate moved by
+  // up to 0, 1e-12, 1e-9 or 1e-6 of the side.)
+  const std::vector<double> xyz = {
+      0.0, -6.209216709309807e-06, 0.0,
+      1.478514493094645e-09, -4.516449683127003e-09, 3.650000000005176,
+      -1.4527085170561036e-07, 0.0, 7.3,
+      2.7773779465092134e-09, 3.6500054414420853, -1.6677795368700532e-12,
+      0.0, 3.6499999999938586, 3.650000000000103,
+      0.0, 3.650002259637246, 7.30000000000378,
+      5.018302386334885e-06, 7.3, 0.0,
+      6.981262192445262e-07, 7.3, 3.6500000055666426,
+      -2.2505496475269922e-06, 7.299999996120063, 7.300000151712211,
+      3.6499999995602317, 0.0, 1.3763129548230378e-12,
+      3.650000000000063, 7.173019526974012e-12, 3.65,
+      3.65, 1.3664031953020877e-06, 7.3,
+      3.649999997830167, 3.6499999994742343, 0.0,
+      3.650006398356288, 3.6500000029002693, 3.649999999002304,
+      3.649999999996791, 3.65, 7.299999999998306,
+      3.6499999999935917, 7.3, 0.0,
+      3.6500000072133654, 7.300004254028623, 3.650000000000045,
+      3.6499999999949355, 7.3, 7.299999999998094,
+      7.299999999996105, -6.105682801209962e-09, -4.560689809944631e-06,
+      7.3, 6.947080121886049e-12, 3.6500000000050776,
+      7.300000422083523, -2.2824498120806517e-06, 7.300000000005584,
+      7.3, 3.65, -3.0927484257423595e-09,
+      7.3, 3.6499999953490816, 3.6500063189591634,
+      7.299993798511007, 3.65, 7.3,
+      7.300000767369578, 7.299999999993785, 1.5485593949539376e-09,
+      7.3, 7.2999977264760085, 3.649999995695239,
+      7.3, 7.299995616559455, 7.3000000000021235,
+  };
+  // The hull's planes, outward, for the distance of a point from its surface: the largest
+  // signed distance to them (0 on the surface, negative inside).
+  std::vector<std::array<double, 6>> planes;  // unit normal, point
+  {
+    sc::Delaunay hull;
+    hull.insert_range(xyz);
+    double centre[3] = {0, 0, 0};
+    for (std::size_t i = 0; i < xyz.size(); ++i) centre[i % 3] += xyz[i] / static_cast<double>(xyz.size() / 3);
+    for (const sc::FaceRecord& f : sc::hull_faces(hull)) {
+      const double *a = hull.point(f.v[0]), *b = hull.point(f.v[1]), *c = hull.point(f.v[2]);
+      const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+      double len = std::hypot(n[0], n[1], n[2]);
+      if (n[0] * (centre[0] - a[0]) + n[1] * (centre[1] - a[1]) + n[2] * (centre[2] - a[2]) > 0) len = -len;
+      planes.push_back({n[0] / len, n[1] / len, n[2] / len, a[0], a[1], a[2]});
+    }
+  }
+  auto surface_offset = [&](const std::array<double, 3>& x) {
+    double h = -std::numeric_limits<double>::infinity();
+    for (const auto& p : planes) h = std::max(h, p[0] * (x[0] - p[3]) + p[1] * (x[1] - p[4]) + p[2] * (x[2] - p[5]));
+    return h;
+  };
+  for (const sr::StrategyKind kind : {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
+                                      sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle}) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.strategy = kind;
+    params.max_steiner = 30'000;
+    sr::EventLog log;
+    const sr::RefineResult r = sr::refine(dt, params, &log);
+    double worst = 0;
+    std::size_t splits = 0;
+    for (const sr::InsertionEvent& e : log) {
+      if (e.branch != sr::Branch::FacetSplit) continue;
+      ++splits;
+      worst = std::max(worst, std::fabs(surface_offset(e.point)));
+    }
+    std::printf("%s: %llu facets of %llu pieces, %zu facet splits, the farthest %.3g from the hull's surface; "
+                "%llu unpaired boundary edges, %zu tets with rho >= %.1f\n",
+                sr::strategy_name(kind), static_cast<unsigned long long>(r.stats.facets),
+                static_cast<unsigned long long>(r.stats.facet_pieces), splits, worst,
+                static_cast<unsigned long long>(r.stats.boundary_unpaired_edges), r.quality.poor_rho, params.rho_bar);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    EXPECT_LT(r.stats.facets, r.stats.facet_pieces) << "some facets are merged pieces";
+    EXPECT_GT(splits, 1000u);
+    // An ulp or so of the coordinates (8.9e-16); on the seed planes, 7.7e-10 to 1.5e-9.
+    EXPECT_LT(worst, 1e-13);
+    EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+    EXPECT_LT(std::fabs(r.stats.boundary_area_excess), 1e-6);
+    EXPECT_LT(flat_volume_share(dt, r), 6 * params.coplanar_tolerance * std::sqrt(3.0));
+    // A few remain, at input vertices (2-4 on this input).
+    EXPECT_LE(r.quality.poor_rho, 10u);
+  }
+}
+
+// The surface under a split point is one of its facet's pieces within the tolerance of
+// the seed's plane there. A rotated cube's face grid: each face is one facet grown from
+// many pieces, some of them slivers of nearly collinear points along the cube's edges,
+// tilted far from the face. Taking the highest piece plane at any split point, a split
+// beyond a face's edge went onto such a sliver's plane, far from the face: on this input
+// Li-Teng refused 28 boundary splits, gave up on 32 tets and left 28 with rho >= 1.4 and
+// 4 slivers; the snow globe refused 12 and left 3 slivers.
+TEST(Refiner, SplitsBesideAMergedFacetsEdgeStayOnItsPlane) {
+  std::vector<int> faces;
+  std::vector<double> xyz = st::cube_face_grid(15, faces);
+  st::rotate(xyz, 0.3, 0.5, 0.7);
+  for (const sr::StrategyKind kind : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance}) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.strategy = kind;
+    const sr::RefineResult r = sr::refine(dt, params);
+    std::printf("%s: %llu facets of %llu pieces, %zu vertices, %llu boundary splits refused, %llu tets given up\n",
+                sr::strategy_name(kind), static_cast<unsigned long long>(r.stats.facets),
+                static_cast<unsigned long long>(r.stats.facet_pieces), dt.num_vertices(),
+                static_cast<unsigned long long>(r.stats.boundary_splits_refused),
+                static_cast<unsigned long long>(r.stats.unfixable));
+    EXPECT_EQ(r.stats.facets, 6u);
+    EXPECT_GT(r.stats.facet_pieces, 6u);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.stats.boundary_splits_refused, 0u);
+    EXPECT_EQ(r.stats.unfixable, 0u);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.slivers, 0u);
+    EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
+  }
+}
+
 namespace {
 double area(const sc::Delaunay& dt, const std::array<sc::VertexId, 3>& v) {
   const double *a = dt.point(v[0]), *b = dt.point(v[1]), *c = dt.point(v[2]);
