@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <snowglobe/core/delaunay.hpp>
 #include <snowglobe/core/point_io.hpp>
 #include <snowglobe/core/validity.hpp>
@@ -62,7 +64,9 @@ constexpr const char* kUsage =
     "      16 ulps of the largest coordinate when that is more (the input's precision).\n"
     "      --no-boundary-constraints lets the snow-globe strategies propose points that\n"
     "      encroach the boundary (the engine rejects them and splits). Prints the\n"
-    "      statistics and the final quality; -o writes PREFIX.node/.ele/.face (.face: the\n"
+    "      domain (with a note on nearly coplanar facets) before refining, a progress\n"
+    "      line on stderr every 5 s when it is a terminal, then the statistics and the\n"
+    "      final quality; -o writes PREFIX.node/.ele/.face (.face: the\n"
     "      boundary triangles, marked with their hull facet's number from 1); --log\n"
     "      writes one CSV line per insertion; --check runs the exact validity checker.\n"
     "      Exit status 5 when the insertion budget ran out.\n"
@@ -292,6 +296,62 @@ int run_mesh(const std::vector<std::string>& args) {
     throw std::runtime_error(input + ": " + e.what());
   }
   const auto input_duplicates = dt.duplicates();
+  // The domain's summary (and the fold note, which names the tolerance that mends a
+  // runaway refinement) comes before the refinement, so that a long run shows it at
+  // once; then, when stderr is a terminal, a progress line there every 5 s or so.
+  auto print_domain = [&](const rf::RefineStats& st) {
+    std::printf("input       %s: %zu points, convex hull domain: %llu facets, %llu segments", input.c_str(), points.size(),
+                static_cast<unsigned long long>(st.facets), static_cast<unsigned long long>(st.segments));
+    const bool raised = st.coplanar_tolerance > params.coplanar_tolerance;
+    if (st.facet_pieces != st.facets) {
+      std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g",
+                  static_cast<unsigned long long>(st.facet_pieces), st.coplanar_tolerance);
+      if (raised) std::printf(", raised from %g to 16 ulps of the largest coordinate", params.coplanar_tolerance);
+      std::printf(")");
+    }
+    std::printf("\n");
+    if (st.flat_folds > 0) {
+      // Facets this close to coplanar are rounded input more often than geometry, and their
+      // fold is a segment that small angles and flat tets gather at: say what merges them.
+      const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
+      const double flattest = std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi;
+      if (st.flat_folds == 1)
+        std::printf("note        two facets meet at %.2g degrees from flat", flattest);
+      else
+        std::printf("note        %llu pairs of facets meet within 0.0057 degrees of flat (the flattest at %.2g)",
+                    static_cast<unsigned long long>(st.flat_folds), flattest);
+      if (suggest < st.fold_width)
+        std::printf("; if that is rounding, --coplanar-tolerance %g should merge them\n", suggest);
+      else  // a tolerance that merges them flattens the hull
+        std::printf("; the hull is only %.2g of its diagonal thick across them: a thin domain's, not rounding\n",
+                    st.fold_width);
+    }
+    if (st.points_put_on_facets)
+      std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",
+                  static_cast<unsigned long long>(st.points_put_on_facets));
+    print_duplicates(input, points, input_duplicates);
+    std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g, delta %g\n",
+                rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma,
+                params.delta);
+    std::fflush(stdout);
+  };
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  bool domain_printed = false;
+  double reported = 0;
+  params.progress_interval = 10'000;
+  params.progress = [&](const rf::RefineStats& st) {
+    if (!domain_printed) {
+      print_domain(st);
+      domain_printed = true;
+    } else if (tty && st.seconds >= reported + 5) {
+      reported = st.seconds;
+      std::fprintf(stderr, "progress    %llu Steiner points in %.0f s (%llu segment splits, %llu facet splits)\n",
+                   static_cast<unsigned long long>(st.steiner), st.seconds,
+                   static_cast<unsigned long long>(st.by_branch[static_cast<int>(rf::Branch::SegmentSplit)]),
+                   static_cast<unsigned long long>(st.by_branch[static_cast<int>(rf::Branch::FacetSplit)]));
+    }
+    return true;
+  };
   rf::EventLog log;
   rf::RefineResult r;
   try {
@@ -304,39 +364,6 @@ int run_mesh(const std::vector<std::string>& args) {
   }
   const rf::RefineStats& st = r.stats;
   const rf::FinalQuality& q = r.quality;
-  std::printf("input       %s: %zu points, convex hull domain: %llu facets, %llu segments", input.c_str(), points.size(),
-              static_cast<unsigned long long>(st.facets), static_cast<unsigned long long>(st.segments));
-  const bool raised = st.coplanar_tolerance > params.coplanar_tolerance;
-  if (st.facet_pieces != st.facets) {
-    std::printf(" (grown from %llu exactly planar pieces within the coplanarity tolerance %g",
-                static_cast<unsigned long long>(st.facet_pieces), st.coplanar_tolerance);
-    if (raised) std::printf(", raised from %g to 16 ulps of the largest coordinate", params.coplanar_tolerance);
-    std::printf(")");
-  }
-  std::printf("\n");
-  if (st.flat_folds > 0) {
-    // Facets this close to coplanar are rounded input more often than geometry, and their
-    // fold is a segment that small angles and flat tets gather at: say what merges them.
-    const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
-    const double flattest = std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi;
-    if (st.flat_folds == 1)
-      std::printf("note        two facets meet at %.2g degrees from flat", flattest);
-    else
-      std::printf("note        %llu pairs of facets meet within 0.0057 degrees of flat (the flattest at %.2g)",
-                  static_cast<unsigned long long>(st.flat_folds), flattest);
-    if (suggest < st.fold_width)
-      std::printf("; if that is rounding, --coplanar-tolerance %g should merge them\n", suggest);
-    else  // a tolerance that merges them flattens the hull
-      std::printf("; the hull is only %.2g of its diagonal thick across them: a thin domain's, not rounding\n",
-                  st.fold_width);
-  }
-  if (st.points_put_on_facets)
-    std::printf("on facets   %llu input points within the coplanarity tolerance of a facet put on it\n",
-                static_cast<unsigned long long>(st.points_put_on_facets));
-  print_duplicates(input, points, input_duplicates);
-  std::printf("strategy    %s, rho_bar %g, sigma_bar %g, min dihedral %g deg, gamma %g, delta %g\n",
-              rf::strategy_name(params.strategy), params.rho_bar, params.sigma_bar, params.min_dihedral_deg, params.gamma,
-              params.delta);
   std::printf("steiner     %llu in %.3f s (%.0f vertices/s)\n", static_cast<unsigned long long>(st.steiner), st.seconds,
               st.seconds > 0 ? static_cast<double>(st.steiner) / st.seconds : 0.0);
   // A count per branch, the branches with none left out.

@@ -99,6 +99,7 @@ void validate(const RefineParams& p) {
     bad(why);
   }
   if (!(p.max_volume >= 0)) bad("max_volume must be >= 0");
+  if (p.progress && p.progress_interval == 0) bad("progress_interval must be >= 1");
   if (!(p.coplanar_tolerance >= 0 && p.coplanar_tolerance < 1)) bad("coplanar_tolerance must be in [0, 1)");
   if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))
     bad("min_dihedral_deg must be in [0, 70.5) (no tet has a larger minimum dihedral angle)");
@@ -242,7 +243,17 @@ class Engine {
       });
 
     RefineResult result;
+    std::uint64_t next_report = 0;
     while (true) {
+      // (Before the budget's test: a zero budget still reports the domain.)
+      if (p_.progress && stats_.steiner >= next_report) {
+        next_report = stats_.steiner + p_.progress_interval;
+        stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (!p_.progress(stats_)) {
+          result.stopped = true;
+          break;
+        }
+      }
       if (stats_.steiner >= p_.max_steiner) {
         result.budget_exhausted = true;
         break;

@@ -230,6 +230,68 @@ TEST(Refiner, Deterministic) {
   EXPECT_EQ(sizes[1], sizes[3]);
 }
 
+// The progress report: once before the first insertion, with the domain known, then
+// every progress_interval insertions with the statistics so far; false stops the run
+// there, the mesh valid and the summary complete. It changes nothing else: the mesh is
+// the one refined without it.
+TEST(Refiner, ProgressReportsAndStops) {
+  const std::vector<double> pts = box_points(100, 3);
+  sc::Delaunay plain;
+  plain.insert_range(pts);
+  const sr::RefineResult whole = sr::refine(plain, sr::RefineParams{});
+  ASSERT_GT(whole.stats.steiner, 1000u);
+
+  sc::Delaunay dt;
+  dt.insert_range(pts);
+  sr::RefineParams params;
+  params.progress_interval = 250;
+  std::vector<std::uint64_t> seen;
+  params.progress = [&](const sr::RefineStats& st) {
+    if (seen.empty()) {
+      EXPECT_EQ(st.steiner, 0u);
+      EXPECT_EQ(st.facets, 6u) << "the domain is known at the first call";
+      EXPECT_EQ(st.segments, 12u);
+    } else {
+      EXPECT_GE(st.steiner, seen.back() + params.progress_interval);
+      EXPECT_LT(st.steiner, seen.back() + params.progress_interval + 2) << "(a boundary split may come with its insertion)";
+      EXPECT_GE(st.seconds, 0.0);
+    }
+    seen.push_back(st.steiner);
+    return true;
+  };
+  const sr::RefineResult r = sr::refine(dt, params);
+  EXPECT_FALSE(r.stopped);
+  EXPECT_EQ(r.stats.steiner, whole.stats.steiner);
+  EXPECT_EQ(r.quality.tets, whole.quality.tets);
+  EXPECT_EQ(seen.size(), 1 + whole.stats.steiner / params.progress_interval);
+
+  // Stopped at the third report.
+  sc::Delaunay part;
+  part.insert_range(pts);
+  int calls = 0;
+  params.progress = [&](const sr::RefineStats&) { return ++calls < 3; };
+  const sr::RefineResult s = sr::refine(part, params);
+  EXPECT_TRUE(s.stopped);
+  EXPECT_FALSE(s.budget_exhausted);
+  EXPECT_EQ(calls, 3);
+  EXPECT_GE(s.stats.steiner, 2 * params.progress_interval);
+  EXPECT_LT(s.stats.steiner, 2 * params.progress_interval + 2);
+  EXPECT_TRUE(sc::check_validity(part).valid());
+  EXPECT_EQ(s.quality.vertices, part.num_vertices());
+  EXPECT_GT(s.quality.poor_rho, 0u) << "stopped before the bounds were met";
+
+  // A zero budget still reports the domain, once; a zero interval is refused.
+  sc::Delaunay none;
+  none.insert_range(pts);
+  params.max_steiner = 0;
+  calls = 0;
+  params.progress = [&](const sr::RefineStats& st) { return ++calls, st.facets == 6; };
+  EXPECT_TRUE(sr::refine(none, params).budget_exhausted);
+  EXPECT_EQ(calls, 1);
+  params.progress_interval = 0;
+  EXPECT_THROW(sr::refine(none, params), std::invalid_argument);
+}
+
 // The floor bench_refine --vertex-ratio reports: with no bound at all no tet is poor, and
 // what is left is the boundary splits the input's own vertices force. Every refinement
 // of that input, whatever its strategy and bounds, must begin with exactly those splits

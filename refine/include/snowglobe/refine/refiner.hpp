@@ -53,6 +53,8 @@ enum class StrategyKind : std::uint8_t {
 StrategyKind parse_strategy(const std::string& name);
 const char* strategy_name(StrategyKind kind) noexcept;
 
+struct RefineStats;
+
 struct RefineParams {
   StrategyKind strategy = StrategyKind::SnowGlobeDistance;
   double rho_bar = 1.4;     // radius-edge bound: a tet with rho >= rho_bar is poor
@@ -100,6 +102,15 @@ struct RefineParams {
   // from rounding (RefineStats::coplanar_tolerance says what was applied).
   double coplanar_tolerance = 1e-8;
   std::size_t max_steiner = 5'000'000;  // insertion budget
+  // Optional progress report, for long runs (a budget of millions of insertions takes
+  // minutes): called with the statistics so far once before the first insertion, when
+  // the domain's counters (facets, segments, folds, tolerance applied, protected
+  // features) are known, and then after every progress_interval insertions (seconds:
+  // the time so far). Returning false stops the refinement there, like a spent budget
+  // (RefineResult::stopped): the mesh is valid, the result and quality summary complete.
+  // Called on refine()'s thread; it must not touch the mesh. Off when empty (no cost).
+  std::function<bool(const RefineStats&)> progress;
+  std::size_t progress_interval = 100'000;  // >= 1
   std::uint64_t seed = 1;               // Li–Teng's random points
   bool debug_checks = false;            // full validity check after every insertion (tests)
 };
@@ -227,6 +238,7 @@ struct RefineStats {
 
 struct RefineResult {
   bool budget_exhausted = false;
+  bool stopped = false;  // RefineParams::progress returned false
   // Finite tets of the Delaunay mesh outside the domain: flat tets whose four vertices
   // lie on one input facet (see the top of this header). Sorted; empty when every
   // boundary point landed exactly on its facet. Valid until the mesh changes.
