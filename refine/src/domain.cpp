@@ -640,19 +640,16 @@ const std::array<std::array<double, 3>, 3>& Domain::surface_plane(int f, const d
   const auto uf = static_cast<std::size_t>(f);
   if (facet_pieces_[uf].empty()) return facet_plane_[uf];
   const std::vector<UnitPlane>& units = facet_units_[uf];
-  auto height = [x](const UnitPlane& u) {
-    return u.n[0] * (x[0] - u.o[0]) + u.n[1] * (x[1] - u.o[1]) + u.n[2] * (x[2] - u.o[2]);
-  };
   // Over f every piece's plane is within the tolerance of the seed's (its corners are);
   // beyond f's edges a tilted piece's (a sliver of nearly collinear points along an edge)
   // rises away, and is not the surface there: only planes within twice the tolerance of
   // the seed's at x count, and the seed's always does.
-  const double seed = height(UnitPlane(facet_plane_[uf]));
+  const double seed = UnitPlane(facet_plane_[uf]).height(x);
   const double band = 2 * tolerance_ * diagonal_;
   const Plane* best = &facet_plane_[uf];
   double top = seed;
   for (std::size_t i = 0; i < units.size(); ++i) {
-    const double h = height(units[i]);
+    const double h = units[i].height(x);
     if (h > top && h - seed <= band) top = h, best = &piece_plane_[static_cast<std::size_t>(facet_pieces_[uf][i])];
   }
   return *best;

@@ -58,7 +58,8 @@ struct UnitPlane {
     for (int k = 0; k < 3; ++k) n[k] /= len, o[k] = p[0][static_cast<std::size_t>(k)];
   }
   double offset() const { return n[0] * o[0] + n[1] * o[1] + n[2] * o[2]; }  // n.x = offset on the plane
-  double distance(const double* x) const { return std::fabs(n[0] * (x[0] - o[0]) + n[1] * (x[1] - o[1]) + n[2] * (x[2] - o[2])); }
+  double height(const double* x) const { return n[0] * (x[0] - o[0]) + n[1] * (x[1] - o[1]) + n[2] * (x[2] - o[2]); }  // signed
+  double distance(const double* x) const { return std::fabs(height(x)); }
 };
 
 struct Feature {
