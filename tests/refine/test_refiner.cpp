@@ -911,7 +911,7 @@ TEST(Refiner, MergedFacetSplitsLieOnTheHullsSurface) {
     EXPECT_EQ(r.stats.boundary_unpaired_edges, 0u);
     EXPECT_LT(std::fabs(r.stats.boundary_area_excess), 1e-6);
     EXPECT_LT(flat_volume_share(dt, r), 6 * params.coplanar_tolerance * std::sqrt(3.0));
-    // A few remain, at input vertices (2-4 on this input).
+    // A few remain, next to input vertices (2-4 on this input).
     EXPECT_LE(r.quality.poor_rho, 10u);
   }
 }
