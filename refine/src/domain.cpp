@@ -39,8 +39,12 @@ void Domain::init(const core::Delaunay& mesh, double coplanar_tolerance) {
   for (VertexId v = 0; v < mesh.vertex_capacity(); ++v)
     if (mesh.in_mesh(v))
       for (int k = 0; k < 3; ++k) largest = std::max(largest, std::fabs(mesh.point(v)[k]));
-  const double limit = coplanar_tolerance > 0 ? std::max(coplanar_tolerance * diagonal_, std::ldexp(largest, -kPrecisionBits)) : 0.0;
-  tolerance_ = diagonal_ > 0 ? limit / diagonal_ : 0.0;
+  const double precision = std::ldexp(largest, -kPrecisionBits);
+  const bool raise = coplanar_tolerance > 0 && precision > coplanar_tolerance * diagonal_;
+  const double limit = coplanar_tolerance > 0 ? (raise ? precision : coplanar_tolerance * diagonal_) : 0.0;
+  // (The tolerance asked for, not limit / diagonal_, when not raised: the round trip can
+  // land an ulp above it -- 1e-7 on a unit cube -- and read as raised.)
+  tolerance_ = raise && diagonal_ > 0 ? precision / diagonal_ : coplanar_tolerance;
   std::vector<TetId> ghosts;
   std::unordered_map<TetId, int> index;
   for (TetId t = 0; t < mesh.tet_capacity(); ++t)

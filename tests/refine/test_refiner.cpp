@@ -475,6 +475,28 @@ TEST(Refiner, ScalingByAPowerOfTwoGivesTheSameMeshScaled) {
 // A 1 x 1 x 1e-9 slab is flat within the default coplanarity tolerance: one facet, every
 // tet on it. Refining it is an error (the mesh untouched), not an empty domain that meets
 // every bound; with a tolerance below its thickness it is a domain again.
+// The tolerance applied is the one asked for unless the coordinates' precision raises
+// it: computed as (tolerance * diagonal) / diagonal it came out an ulp above 1e-7 on a
+// unit cube, and the summary said it was raised to 16 ulps of the coordinates.
+TEST(Refiner, ToleranceAppliedIsTheOneAskedForUnlessRaised) {
+  for (const double t : {1e-8, 1e-7, 3e-8, 1e-6, 1e-12}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(20, 7));
+    sr::RefineParams params;
+    params.coplanar_tolerance = t;
+    params.max_steiner = 0;
+    EXPECT_EQ(sr::refine(dt, params).stats.coplanar_tolerance, t);
+  }
+  // Raised: a unit box at 2^30 from the origin (an ulp there is 2^-22).
+  std::vector<double> far = box_points(20, 7);
+  for (double& x : far) x += 1 << 30;
+  sc::Delaunay dt;
+  dt.insert_range(far);
+  sr::RefineParams params;
+  params.max_steiner = 0;
+  EXPECT_GT(sr::refine(dt, params).stats.coplanar_tolerance, 1e-8);
+}
+
 TEST(Refiner, HullFlatWithinTheToleranceIsAnError) {
   std::vector<double> xyz = box_points(0, 1, 1, 1, 1e-9);
   xyz.insert(xyz.end(), {0.25, 0.5, 5e-10, 0.75, 0.25, 2e-10, 0.5, 0.75, 7e-10});
