@@ -313,15 +313,29 @@ int run_mesh(const std::vector<std::string>& args) {
     if (st.flat_folds > 0) {
       // Facets this close to coplanar are rounded input more often than geometry, and their
       // fold is a segment that small angles and flat tets gather at: say what merges them.
-      const double suggest = std::pow(10.0, std::ceil(std::log10(st.fold_distance * 1.001)));
+      // The power of ten above the distance that merges the pairs found, tried: merged
+      // facets are larger, and their vertices can stray further from the new pairs'
+      // planes (a unit grid jittered by 1e-6 kept 3 pairs at 1e-6 and refined into the
+      // budget; 1e-5 merges all). Up to the hull's thickness, where merging flattens it.
+      auto power_above = [](double d) { return std::pow(10.0, std::ceil(std::log10(d * 1.001))); };
+      double suggest = power_above(st.fold_distance);
+      bool merges = false;
+      for (int tries = 0; tries < 8 && suggest < st.fold_width && !merges; ++tries) {
+        rf::RefineParams trial = params;
+        trial.coplanar_tolerance = suggest;
+        trial.progress = nullptr;
+        const rf::RefineStats d = rf::describe_domain(dt, trial);
+        merges = d.flat_folds == 0;
+        if (!merges) suggest = std::max(10 * suggest, power_above(d.fold_distance));
+      }
       const double flattest = std::asin(std::min(1.0, st.fold_sine)) * 180 / std::numbers::pi;
       if (st.flat_folds == 1)
         std::printf("note        two facets meet at %.2g degrees from flat", flattest);
       else
         std::printf("note        %llu pairs of facets meet within 0.0057 degrees of flat (the flattest at %.2g)",
                     static_cast<unsigned long long>(st.flat_folds), flattest);
-      if (suggest < st.fold_width)
-        std::printf("; if that is rounding, --coplanar-tolerance %g should merge them\n", suggest);
+      if (merges)
+        std::printf("; if that is rounding, --coplanar-tolerance %g merges them\n", suggest);
       else  // a tolerance that merges them flattens the hull
         std::printf("; the hull is only %.2g of its diagonal thick across them: a thin domain's, not rounding\n",
                     st.fold_width);

@@ -83,14 +83,29 @@ set_tests_properties(cli.mesh_needle PROPERTIES
 # A unit 4 x 4 x 4 grid jittered by up to 1e-6, scaled by 7.3. At the default tolerance
 # 29 pairs of its facets meet nearly flat. The note used to name the tolerance that merges
 # the flattest pair only (1e-7), which left 24 pairs apart; before that it named 1e-12 at
-# 1e-7, a tolerance smaller than the one given. 1e-6 merges them all but two pairs, and
-# the cube then needs 18 Steiner points. (A ';' in a CMake string splits it into two
-# expressions, either of which passes: '.' stands in for it.)
+# 1e-7, a tolerance smaller than the one given. Then it named 1e-6, the power of ten above
+# what merges the pairs found, which leaves two pairs apart (the merged facets are larger:
+# see below); another grid kept three at 1e-6 and refined into the budget. It now names
+# the tolerance it tried and found to merge them all: 1e-5, 6 facets and 14 Steiner
+# points. (A ';' in a CMake string splits it into two expressions, either of which
+# passes: '.' stands in for it.)
 add_test(NAME cli.mesh_fold_suggestion COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
   --max-steiner 50)
 set_tests_properties(cli.mesh_fold_suggestion PROPERTIES
-  PASS_REGULAR_EXPRESSION "note        29 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). if that is rounding, --coplanar-tolerance 1e-06 should merge them"
+  PASS_REGULAR_EXPRESSION "note        29 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). if that is rounding, --coplanar-tolerance 1e-05 merges them"
   LABELS cli)
+# A unit 4 x 4 x 4 grid, every coordinate jittered by up to 1e-6 (seed 5). At 1e-6, the
+# tolerance the note used to name, 3 pairs of facets still meet nearly flat and boundary
+# splitting runs into the budget (100,000 splits in 9 s); at 1e-5 the cube needs 17.
+add_test(NAME cli.mesh_fold_suggestion_tried COMMAND snowglobe_cli mesh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_runaway.xyz --max-steiner 50)
+set_tests_properties(cli.mesh_fold_suggestion_tried PROPERTIES
+  PASS_REGULAR_EXPRESSION "--coplanar-tolerance 1e-05 merges them" LABELS cli)
+add_test(NAME cli.mesh_fold_suggestion_tried_ends COMMAND snowglobe_cli mesh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_runaway.xyz --coplanar-tolerance 1e-5 --check)
+set_tests_properties(cli.mesh_fold_suggestion_tried_ends PROPERTIES
+  PASS_REGULAR_EXPRESSION "convex hull domain: 6 facets.*bounds      met.*check       valid"
+  FAIL_REGULAR_EXPRESSION "note  " TIMEOUT 60 LABELS cli)
 add_test(NAME cli.mesh_fold_merged COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid.xyz
   --coplanar-tolerance 1e-6 --check)
 set_tests_properties(cli.mesh_fold_merged PROPERTIES
@@ -99,7 +114,7 @@ set_tests_properties(cli.mesh_fold_merged PROPERTIES
 # 1e-5 its hull is the cube's 6 faces, but a sliver hull triangle of nearly collinear
 # points along an edge, taken in by one face, lay nearly in the next face's plane: the
 # note said two facets met 4e-5 degrees from flat and that a tolerance of 1 would merge
-# them. The default tolerance's note names 1e-6, which lets refinement end.
+# them. The default tolerance's note names 1e-5 (1e-6 lets refinement end too).
 add_test(NAME cli.mesh_fold_faces_at_right_angles COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
   --coplanar-tolerance 1e-5 --check)
 set_tests_properties(cli.mesh_fold_faces_at_right_angles PROPERTIES
@@ -108,7 +123,7 @@ set_tests_properties(cli.mesh_fold_faces_at_right_angles PROPERTIES
 add_test(NAME cli.mesh_fold_far_suggestion COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
   --max-steiner 50)
 set_tests_properties(cli.mesh_fold_far_suggestion PROPERTIES
-  PASS_REGULAR_EXPRESSION "--coplanar-tolerance 1e-06 should merge them" LABELS cli)
+  PASS_REGULAR_EXPRESSION "--coplanar-tolerance 1e-05 merges them" LABELS cli)
 add_test(NAME cli.mesh_fold_far_merged COMMAND snowglobe_cli mesh ${CMAKE_CURRENT_SOURCE_DIR}/data/jittered_grid_far.xyz
   --coplanar-tolerance 1e-6 --check)
 set_tests_properties(cli.mesh_fold_far_merged PROPERTIES
@@ -131,7 +146,7 @@ add_test(NAME cli.mesh_fold_thin_slab COMMAND snowglobe_cli mesh ${CMAKE_CURRENT
   --max-steiner 50)
 set_tests_properties(cli.mesh_fold_thin_slab PROPERTIES
   PASS_REGULAR_EXPRESSION "note        15 pairs of facets meet within 0.0057 degrees of flat \\(the flattest at [0-9.e+-]+\\). the hull is only [0-9.e+-]+ of its diagonal thick across them: a thin domain's, not rounding"
-  FAIL_REGULAR_EXPRESSION "should merge" LABELS cli)
+  FAIL_REGULAR_EXPRESSION "merges them" LABELS cli)
 # Two clusters of 8 points 1,000 apart (fuzzing, 2026-12-23). Without the boundary's
 # constraints the placement's member search went through the flat boundary tets, whose
 # circumballs take exact arithmetic and meet everything: 1,000 insertions took 10.7 s and

@@ -171,6 +171,21 @@ class DomainView final : public BoundaryView {
   const std::vector<std::uint8_t>& flat_;
 };
 
+// RefineStats' counters of the domain (describe_domain's).
+void set_domain_stats(const detail::Domain& d, RefineStats& st) {
+  st.protected_vertices = d.num_protected();
+  st.protected_segments = d.num_sharp_segments();
+  st.facets = d.num_facets();
+  st.facet_pieces = d.num_pieces();
+  st.coplanar_tolerance = d.tolerance();
+  st.segments = d.num_segments();
+  st.points_put_on_facets = d.num_near_vertices();
+  st.fold_sine = d.fold_sine();
+  st.fold_distance = d.fold_distance();
+  st.flat_folds = d.flat_folds();
+  st.fold_width = d.fold_width();
+}
+
 class Engine {
  public:
   Engine(Delaunay& m, const RefineParams& p, SteinerStrategy& s, EventLog* log)
@@ -188,17 +203,7 @@ class Engine {
     domain_.init(m_, p_.coplanar_tolerance);
     hull_area_ = 0;
     for (const core::FaceRecord& f : core::hull_faces(m_)) hull_area_ += area(f);
-    stats_.protected_vertices = domain_.num_protected();
-    stats_.protected_segments = domain_.num_sharp_segments();
-    stats_.facets = domain_.num_facets();
-    stats_.facet_pieces = domain_.num_pieces();
-    stats_.coplanar_tolerance = domain_.tolerance();
-    stats_.segments = domain_.num_segments();
-    stats_.points_put_on_facets = domain_.num_near_vertices();
-    stats_.fold_sine = domain_.fold_sine();
-    stats_.fold_distance = domain_.fold_distance();
-    stats_.flat_folds = domain_.flat_folds();
-    stats_.fold_width = domain_.fold_width();
+    set_domain_stats(domain_, stats_);
     {
       // (RefineStats::size_floor.) The last term is the coordinates' precision: 256 ulps
       // of the largest magnitude, where a domain far from the origin (a unit cube at
@@ -933,6 +938,16 @@ RefineResult refine(core::Delaunay& mesh, const RefineParams& params, SteinerStr
   validate(params);
   Engine engine(mesh, params, strategy, log);
   return engine.run();
+}
+
+RefineStats describe_domain(const core::Delaunay& mesh, const RefineParams& params) {
+  validate(params);
+  if (mesh.dimension() != 3) throw core::DegenerateInputError("refine: the mesh is not three-dimensional");
+  detail::Domain d;
+  d.init(mesh, params.coplanar_tolerance);
+  RefineStats st;
+  set_domain_stats(d, st);
+  return st;
 }
 
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, EventLog* log) {

@@ -292,6 +292,43 @@ TEST(Refiner, ProgressReportsAndStops) {
   EXPECT_THROW(sr::refine(none, params), std::invalid_argument);
 }
 
+// describe_domain reads the domain refine() would, and leaves the mesh as it is: on a
+// face grid rotated about three axes (faces of many exactly planar pieces, which
+// tolerance 0 keeps apart), for several tolerances.
+TEST(Refiner, DescribeDomainIsRefinesDomain) {
+  std::vector<int> faces;
+  std::vector<double> xyz = st::cube_face_grid(6, faces);
+  st::rotate(xyz, 0.3, 0.5, 0.7);
+  for (const double t : {0.0, 1e-14, 1e-8}) {
+    sc::Delaunay dt;
+    dt.insert_range(xyz);
+    sr::RefineParams params;
+    params.coplanar_tolerance = t;
+    const std::size_t tets = dt.num_finite_tets();
+    const sr::RefineStats d = sr::describe_domain(dt, params);
+    EXPECT_EQ(dt.num_finite_tets(), tets);
+    params.max_steiner = 0;
+    const sr::RefineStats r = sr::refine(dt, params).stats;
+    std::printf("tolerance %g: %llu facets of %llu pieces, %llu flat folds\n", t,
+                static_cast<unsigned long long>(d.facets), static_cast<unsigned long long>(d.facet_pieces),
+                static_cast<unsigned long long>(d.flat_folds));
+    EXPECT_EQ(d.facets, r.facets);
+    EXPECT_EQ(d.facet_pieces, r.facet_pieces);
+    EXPECT_EQ(d.segments, r.segments);
+    EXPECT_EQ(d.flat_folds, r.flat_folds);
+    EXPECT_EQ(d.fold_distance, r.fold_distance);
+    EXPECT_EQ(d.coplanar_tolerance, r.coplanar_tolerance);
+    EXPECT_EQ(d.points_put_on_facets, r.points_put_on_facets);
+    EXPECT_EQ(d.protected_vertices, r.protected_vertices);
+    EXPECT_EQ(d.steiner, 0u);
+    if (t > 0) {
+      EXPECT_EQ(d.facets, 6u);
+    } else {
+      EXPECT_GT(d.facets, 6u) << "each exactly planar piece a facet";
+    }
+  }
+}
+
 // The floor bench_refine --vertex-ratio reports: with no bound at all no tet is poor, and
 // what is left is the boundary splits the input's own vertices force. Every refinement
 // of that input, whatever its strategy and bounds, must begin with exactly those splits

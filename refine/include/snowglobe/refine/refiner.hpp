@@ -108,7 +108,8 @@ struct RefineParams {
   // features) are known, and then after every progress_interval insertions (seconds:
   // the time so far). Returning false stops the refinement there, like a spent budget
   // (RefineResult::stopped): the mesh is valid, the result and quality summary complete.
-  // Called on refine()'s thread; it must not touch the mesh. Off when empty (no cost).
+  // Called on refine()'s thread; it may read the mesh (describe_domain), not change it.
+  // Off when empty (no cost).
   std::function<bool(const RefineStats&)> progress;
   std::size_t progress_interval = 100'000;  // >= 1
   std::uint64_t seed = 1;               // Li–Teng's random points
@@ -297,6 +298,15 @@ class SteinerStrategy;
 // The same loop with a caller's strategy (strategy.hpp); params.strategy is ignored.
 RefineResult refine(core::Delaunay& mesh, const RefineParams& params, SteinerStrategy& strategy,
                     EventLog* log = nullptr);
+
+// The domain refine() would read off this mesh with these parameters, without refining
+// or changing it: a RefineStats with the domain's counters set (facets, facet_pieces,
+// segments, coplanar_tolerance, points_put_on_facets, the fold_* and protected_*
+// counters) and the rest 0. For trying coplanarity tolerances: the fold note of the
+// command-line tool checks the one it names. Throws as refine() does on bad parameters
+// or a mesh that is not three-dimensional. O(n) plus O(hull) work (and a copy of the
+// mesh when the hull has many facets, as refine() makes).
+RefineStats describe_domain(const core::Delaunay& mesh, const RefineParams& params);
 
 // The quality summary of the finite tets of a mesh, except those in skip (sorted),
 // against the bounds of params.
