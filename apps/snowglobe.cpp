@@ -323,7 +323,6 @@ int run_mesh(const std::vector<std::string>& args) {
       for (int tries = 0; tries < 8 && suggest < st.fold_width && !merges; ++tries) {
         rf::RefineParams trial = params;
         trial.coplanar_tolerance = suggest;
-        trial.progress = nullptr;
         const rf::RefineStats d = rf::describe_domain(dt, trial);
         merges = d.flat_folds == 0;
         if (!merges) suggest = std::max(10 * suggest, power_above(d.fold_distance));
