@@ -46,17 +46,21 @@ constexpr const char* kUsage =
     "      when the region is empty or unbounded. --exact skips the double-interval\n"
     "      filter; --tight rebuilds the optimum exactly (point rounded to nearest, value\n"
     "      enclosure a few ulps wide) instead of answering from the intervals.\n"
-    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D]\n"
-    "       [--max-volume V] [--max-steiner N] [--no-torus] [--no-boundary-constraints] [--seed N]\n"
-    "       [--coplanar-tolerance T] [--log FILE] [--check] [-o PREFIX]\n"
+    "  mesh POINTS [--strategy NAME] [--rho R] [--sigma S] [--min-dihedral A] [--dihedral-retries K]\n"
+    "       [--gamma G] [--delta D] [--max-volume V] [--max-steiner N] [--no-torus]\n"
+    "       [--no-boundary-constraints] [--seed N] [--coplanar-tolerance T] [--log FILE]\n"
+    "       [--check] [-o PREFIX]\n"
     "      Quality refinement of the convex hull of a point set. NAME: circumcenter,\n"
     "      offcenter, liteng, snowglobe (default), snowglobe-angle. R: radius-edge bound\n"
     "      (default 1.4); S: sliver bound on volume / shortest edge^3 for liteng and the\n"
     "      snow-globe strategies (default 0.02; a regular tet has 0.118); A: for the same\n"
     "      strategies, tets with a dihedral angle below A degrees are slivers too (default\n"
-    "      0: off; TetGen's -q R/A). Picking region: radius min(R - G l, D R) (defaults\n"
-    "      G = 1, D = 0.2; G = 0 leaves D R, D = 1 leaves R - G l). Its points must be\n"
-    "      at least l from every vertex, for termination: G = 1 or D <= 1 - 1/R.\n"
+    "      0: off; TetGen's -q R/A). K (snowglobe with A, default 0, at most 16): when\n"
+    "      a placement would make a tet good but for an angle below A, solve again up to\n"
+    "      K times with its facets' forbidden regions widened (fewer vertices, slower).\n"
+    "      Picking region: radius min(R - G l, D R) (defaults G = 1, D = 0.2; G = 0\n"
+    "      leaves D R, D = 1 leaves R - G l). Its points must be at least l from every\n"
+    "      vertex, for termination: G = 1 or D <= 1 - 1/R.\n"
     "      T: hull triangles within T times the bounding-box diagonal of one plane form\n"
     "      one facet (default 1e-8, as TetGen's -T; 0: exactly coplanar ones only, where\n"
     "      rounded input such as a rotated box may refine without end), and input points\n"
@@ -270,6 +274,8 @@ int run_mesh(const std::vector<std::string>& args) {
     } else if (a == "--rho") params.rho_bar = parse_number(a, value());
     else if (a == "--sigma") params.sigma_bar = parse_number(a, value());
     else if (a == "--min-dihedral") params.min_dihedral_deg = parse_number(a, value());
+    else if (a == "--dihedral-retries")
+      params.dihedral_retries = static_cast<int>(std::min<std::uint64_t>(parse_whole(a, value(), false), 1000));
     else if (a == "--no-boundary-constraints") params.boundary_constraints = false;
     else if (a == "--gamma") params.gamma = parse_number(a, value());
     else if (a == "--delta") params.delta = parse_number(a, value());
@@ -419,6 +425,12 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
                 static_cast<unsigned long long>(st.solver_mpfr_signs), static_cast<unsigned long long>(st.solver_exact_signs),
                 static_cast<unsigned long long>(st.solver_approximate), st.solver_seconds);
+  if (params.dihedral_retries > 0 && params.min_dihedral_deg > 0)
+    std::printf("dihedral    %llu placements would make a tet with a dihedral angle < %g deg that is otherwise good, %llu "
+                "of them moved clear by %llu more solves (--dihedral-retries %d)\n",
+                static_cast<unsigned long long>(st.dihedral_offending), params.min_dihedral_deg,
+                static_cast<unsigned long long>(st.dihedral_cleared), static_cast<unsigned long long>(st.dihedral_resolves),
+                params.dihedral_retries);
   std::printf("mesh        %zu vertices, %zu tets (%zu flat boundary tets left out)\n", q.vertices, q.tets,
               r.flat_boundary_tets.size());
   // (RefineStats::boundary_area_excess: the flat tets left out move it by far less.)

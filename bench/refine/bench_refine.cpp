@@ -198,8 +198,9 @@ bool run_tetgen(const Input& in, double rho, double angle, bool optimise, Row& r
 
 // The parameters of one row: the command line's, the input's volume bound.
 sr::RefineParams row_params(const Input& in, sr::StrategyKind kind, double rho, double sigma, double min_dihedral,
-                            double gamma, double delta) {
+                            int dihedral_retries, double gamma, double delta) {
   sr::RefineParams p;
+  p.dihedral_retries = dihedral_retries;
   p.strategy = kind;
   p.rho_bar = rho;
   p.sigma_bar = sigma;
@@ -271,7 +272,7 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
         sc::Delaunay dt;
         dt.insert_range(in.xyz);
         const auto kind = k == 0 ? sr::StrategyKind::Circumcenter : sr::StrategyKind::SnowGlobeDistance;
-        r[k] = sr::refine(dt, row_params(in, kind, rho, sigma, 0, gamma, delta), &log[k]);
+        r[k] = sr::refine(dt, row_params(in, kind, rho, sigma, 0, 0, gamma, delta), &log[k]);
         if (k == 1) seconds = r[k].stats.seconds;
         if ((r[k].quality.poor_rho && !in.small_angles) || r[k].budget_exhausted) ++failures;
       }
@@ -363,6 +364,7 @@ int run(int argc, char** argv) {
   struct Variant {
     sr::StrategyKind kind;
     double min_dihedral;
+    int dihedral_retries = 0;
   };
   std::vector<Variant> variants;
   for (sr::StrategyKind k : {sr::StrategyKind::Circumcenter, sr::StrategyKind::OffCenter, sr::StrategyKind::LiTeng,
@@ -371,6 +373,9 @@ int run(int argc, char** argv) {
   if (angle > 0)
     for (sr::StrategyKind k : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle})
       variants.push_back({k, angle});
+  // The snow globe steering clear of small dihedral angles (RefineParams::dihedral_retries).
+  constexpr int kRetries = 3;
+  if (angle > 0 && (only.empty() || only == "snowglobe")) variants.push_back({sr::StrategyKind::SnowGlobeDistance, angle, kRetries});
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
     if (in.name.find(input_filter) == std::string::npos) continue;
@@ -383,7 +388,7 @@ int run(int argc, char** argv) {
         sc::Delaunay dt;
         const auto t0 = std::chrono::steady_clock::now();
         dt.insert_range(in.xyz);
-        r = sr::refine(dt, row_params(in, v.kind, rho, sigma, v.min_dihedral, gamma, delta));
+        r = sr::refine(dt, row_params(in, v.kind, rho, sigma, v.min_dihedral, v.dihedral_retries, gamma, delta));
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         rates.push_back(static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds));
       }
@@ -392,6 +397,8 @@ int run(int argc, char** argv) {
       char method[64];
       std::snprintf(method, sizeof method, v.min_dihedral > 0 ? "%s, dihedral >= %g" : "%s", sr::strategy_name(v.kind),
                     v.min_dihedral);
+      if (v.dihedral_retries > 0)
+        std::snprintf(method + std::strlen(method), sizeof method - std::strlen(method), ", %d retries", v.dihedral_retries);
       Row row{in.name, method, s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
       char note[300], spread[64] = "";

@@ -361,6 +361,12 @@ Location Delaunay::locate(const double* p, VertexId hint) const {
 
 void Delaunay::conflict_region(const double* p, std::vector<TetId>& out, VertexId hint) const {
   out.clear();
+  const CavityCache& cc = cavity_cache_;
+  if (cc.valid && cc.pid == static_cast<VertexId>(vertex_capacity()) && cc.version == topology_version() &&
+      cc.point[0] == p[0] && cc.point[1] == p[1] && cc.point[2] == p[2]) {
+    out = cavity_;  // the same question since the last search, and nothing changed
+    return;
+  }
   const Location loc = locate(p, hint);
   if (loc.tet == kNone || loc.vertex != kNone) return;
   find_cavity(loc.tet, p, static_cast<VertexId>(vertex_capacity()));

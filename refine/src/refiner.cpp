@@ -103,6 +103,7 @@ void validate(const RefineParams& p) {
   if (!(p.coplanar_tolerance >= 0 && p.coplanar_tolerance < 1)) bad("coplanar_tolerance must be in [0, 1)");
   if (!(p.min_dihedral_deg >= 0 && p.min_dihedral_deg < 70.5))
     bad("min_dihedral_deg must be in [0, 70.5) (no tet has a larger minimum dihedral angle)");
+  if (!(p.dihedral_retries >= 0 && p.dihedral_retries <= 16)) bad("dihedral_retries must be in [0, 16]");
 }
 
 // What the queue needs of a tet, cheaply (no angles).

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <limits>
 #include <stdexcept>
 #include <unordered_set>
@@ -246,6 +247,9 @@ bool slab_misses(const double* a, const double* b, const double* c, double sigma
 // tet (placement_problem's contract): the snow-globe strategy poses up to five problems
 // for one tet (sigma_bar, no forbidden regions, sigma_bar halved three times), and
 // gathering the members, faces, sites and boundary constraints was most of building each.
+// A facet's forbidden region with the facet's sorted vertex ids.
+using KeyedRegion = std::pair<std::array<VertexId, 3>, ForbiddenRegion>;
+
 class PlacementBuilder {
  public:
   // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
@@ -258,8 +262,12 @@ class PlacementBuilder {
                    const std::vector<CachedCircumball>* cache);
   // The problem for this sigma_bar, at most sigma_cap (empty when the tet has no picking
   // region, or no snow globe and the torus fallback is off). Copies the gathered base and
-  // adds the facets' forbidden regions (or, for Angle, their weighted planes).
-  std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets) const;
+  // adds the facets' forbidden regions (or, for Angle, their weighted planes). widened
+  // (Distance with forbid only): facets whose forbidden region is stated with the slab
+  // half-width given there instead, when that is wider -- each facet once, whether or
+  // not the builder kept it.
+  std::optional<PlacementProblem> problem(double sigma_bar, bool forbid, std::size_t max_facets,
+                                          const std::vector<KeyedRegion>* widened = nullptr) const;
   // Whether x certainly lies outside every forbidden region problem(sigma_bar, true, -)
   // states (double evaluation with margins far above its rounding; false when unsure).
   // Such an x in the region without forbidden regions lies in that problem's region. O(facets).
@@ -278,6 +286,7 @@ class PlacementBuilder {
   // The facets that can bound x's cavity and whose region (at sigma_cap) meets the
   // search region, in the faces' order.
   std::vector<ForbiddenRegion> regions_;
+  std::vector<std::array<VertexId, 3>> region_keys_;  // regions_'s facets (sorted vertex ids)
   std::size_t cavity_dropped_ = 0;        // facets that cannot, or whose region misses it
 };
 
@@ -379,6 +388,43 @@ class LiTengStrategy final : public SteinerStrategy {
   std::vector<TetId> cavity_;
 };
 
+// The facets g of x's cavity whose new tet (g, x) would be good by rho and sigma but
+// have a dihedral angle below the bound (RefineParams::dihedral_retries), each with its
+// forbidden region widened to 1.3 times x's distance from g's plane. (A tet good by rho
+// has x inside g's pair of balls, so the widened region holds x.) The factor was chosen
+// on the README example at 10 degrees: 1.1 / 1.3 / 1.6 / 2.5 gave 8,605 / 8,535 / 8,573 /
+// 8,642 vertices. The cavity search is the engine's next one (Delaunay reuses it).
+// O(cavity).
+std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const double* x, const RefineParams& params,
+                                            double cos_bound, double sin_bound, VertexId hint,
+                                            std::vector<TetId>& cavity) {
+  constexpr double kWiden = 1.3;
+  std::vector<KeyedRegion> out;
+  mesh.conflict_region(x, cavity, hint);
+  std::sort(cavity.begin(), cavity.end());
+  for (TetId c : cavity) {
+    if (mesh.is_ghost(c)) continue;
+    const VertexId* v = mesh.vertices(c);
+    for (int f = 0; f < 4; ++f) {
+      if (std::binary_search(cavity.begin(), cavity.end(), core::tet_of(mesh.neighbors(c)[f]))) continue;
+      const double* a = mesh.point(v[core::kFacetVertex[f][0]]);
+      const double* b = mesh.point(v[core::kFacetVertex[f][1]]);
+      const double* d = mesh.point(v[core::kFacetVertex[f][2]]);
+      if (!has_dihedral_below(a, b, d, x, cos_bound, sin_bound)) continue;  // (first: no atan2)
+      const TetQuality q = tet_quality(a, b, d, x);
+      if (!(q.rho < params.rho_bar) || !(q.sigma >= params.sigma_bar)) continue;  // poor anyway
+      auto fr = forbidden_region(a, b, d, params.rho_bar, params.sigma_bar);
+      if (!fr) continue;
+      const double off = std::fabs(fr->normal[0] * x[0] + fr->normal[1] * x[1] + fr->normal[2] * x[2] - fr->offset);
+      fr->half_width = std::max(fr->half_width, kWiden * off);
+      std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
+      std::sort(key.begin(), key.end());
+      out.push_back({key, *fr});
+    }
+  }
+  return out;
+}
+
 // Strategies 4 and 5: the certified optimizer over the placement problem, with the
 // fallbacks of DESIGN.md section 3 when the feasible set is empty. Distance: sigma_bar
 // halved up to three times, then the region without forbidden regions; when even that is
@@ -441,7 +487,11 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       return Point3{r.point[0], r.point[1], r.point[2]};
     };
     const bool forbid = objective_ == PlacementObjective::Distance && sigma_bar > 0;
-    if (auto x = attempt(sigma_bar, forbid, true)) return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
+    if (auto x = attempt(sigma_bar, forbid, true)) {
+      if (ctx.params.dihedral_retries > 0 && ctx.params.min_dihedral_deg > 0 && forbid && !torus)
+        return {avoid_small_dihedrals(ctx, t, builder, options, *x), Branch::SnowGlobe};
+      return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
+    }
     // No picking region, or no snow globe without the torus fallback: the circumcentre.
     if (no_problem) return circumcentre_of(t);
     // (A region the boundary certainly empties stays empty for every sigma.)
@@ -474,7 +524,55 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   }
 
  private:
+  // RefineParams::dihedral_retries, from the first problem's optimum x: the first point
+  // that makes no offender (dihedral_offenders), else the one making fewest (the earlier
+  // on a tie). Each round widens the offenders found so far (a facet's widest) and
+  // solves again inside the same snow globe and picking region.
+  Point3 avoid_small_dihedrals(const StrategyContext& ctx, const PoorTet& t, const PlacementBuilder& builder,
+                               const solver::SolverOptions& options, const Point3& x) {
+    RefineStats& st = ctx.stats;
+    const double bound = ctx.params.min_dihedral_deg * (std::numbers::pi / 180.0);
+    const double cos_bound = std::cos(bound), sin_bound = std::sin(bound);
+    std::vector<KeyedRegion> widened;
+    Point3 point = x, best = x;
+    std::size_t best_count = std::numeric_limits<std::size_t>::max();
+    for (int round = 0;; ++round) {
+      const std::vector<KeyedRegion> found =
+          dihedral_offenders(ctx.mesh, point.data(), ctx.params, cos_bound, sin_bound, t.v[0], cavity_);
+      if (found.size() < best_count) best = point, best_count = found.size();
+      if (round == 0 && !found.empty()) ++st.dihedral_offending;
+      if (found.empty()) {
+        if (round > 0) ++st.dihedral_cleared;
+        break;
+      }
+      if (round == ctx.params.dihedral_retries) break;
+      for (const KeyedRegion& o : found) {
+        auto same = std::find_if(widened.begin(), widened.end(), [&](const KeyedRegion& w) { return w.first == o.first; });
+        if (same == widened.end()) widened.push_back(o);
+        else same->second.half_width = std::max(same->second.half_width, o.second.half_width);
+      }
+      const auto pp = builder.problem(ctx.params.sigma_bar, true, std::numeric_limits<std::size_t>::max(), &widened);
+      if (!pp || pp->empty) break;
+      const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
+      ++st.solves;
+      ++st.dihedral_resolves;
+      st.solver_combinations += r.stats.combinations;
+      st.solver_candidates += r.stats.candidates;
+      st.solver_escalated += r.stats.escalated;
+      st.solver_mpfr_signs += r.stats.decided_in_mpfr;
+      st.solver_approximate += r.approximate;
+      st.solver_exact_signs += r.stats.exact_signs;
+      st.solver_seconds += r.stats.seconds;
+      st.solver_sites += pp->problem.sites().size();
+      st.solver_forbidden += pp->facets;
+      if (r.status != solver::SolverResult::Status::Optimal) break;  // widened out of room
+      point = Point3{r.point[0], r.point[1], r.point[2]};
+    }
+    return best;
+  }
+
   PlacementObjective objective_;
+  std::vector<TetId> cavity_;
 };
 
 }  // namespace
@@ -754,12 +852,13 @@ PlacementBuilder::PlacementBuilder(const core::Delaunay& mesh, const RefineParam
     auto fr = forbidden_region(mesh.point(key[0]), mesh.point(key[1]), mesh.point(key[2]), params.rho_bar, params.sigma_bar);
     if (!fr) continue;
     double off;
-    if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr);
+    if (region_meets(*fr, sigma_cap_, pick, globe, off)) regions_.push_back(*fr), region_keys_.push_back(key);
     else ++cavity_dropped_;
   }
 }
 
-std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool forbid, std::size_t max_facets) const {
+std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool forbid, std::size_t max_facets,
+                                                          const std::vector<KeyedRegion>* widened) const {
   if (!ready_) return std::nullopt;
   const Ball& pick = *pick_;
   const Ball& globe = *globe_;
@@ -771,8 +870,27 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
   const double sigma = sig > 0 ? sig : params_.sigma_bar;
   if (sigma > sigma_cap_) throw std::logic_error("PlacementBuilder::problem: sigma_bar above the builder's cap");
   std::vector<std::pair<double, ForbiddenRegion>> kept;
-  for (ForbiddenRegion fr : regions_) {
+  // A widened facet the builder kept is stated once, with the wider slab (two copies of
+  // its spheres would be coincident surfaces, degenerate active sets the solver escalates
+  // to exact arithmetic: on the README example 1,855 escalations in 1,011 solves).
+  const bool widen = widened && forbid && objective_ == PlacementObjective::Distance;
+  std::vector<char> merged(widen ? widened->size() : 0, 0);
+  for (std::size_t i = 0; i < regions_.size(); ++i) {
+    ForbiddenRegion fr = regions_[i];
     double off;
+    bool wide = false;
+    if (widen)
+      for (std::size_t j = 0; j < widened->size(); ++j)
+        if ((*widened)[j].first == region_keys_[i]) {
+          merged[j] = 1;
+          const double l = fr.shortest_edge;
+          fr.half_width = std::max((*widened)[j].second.half_width, 3.0 * sigma * l * l * l / fr.area);
+          wide = true;
+        }
+    if (wide) {  // it holds a point of the search region: kept, nearest first
+      kept.push_back({0.0, fr});
+      continue;
+    }
     if (!region_meets(fr, sigma, pick, globe, off)) {
       ++out.forbidden_dropped;
       continue;
@@ -804,6 +922,15 @@ std::optional<PlacementProblem> PlacementBuilder::problem(double sigma_bar, bool
       region.push_back(pb.negation(node));
     }
   }
+  if (widen)
+    for (std::size_t j = 0; j < widened->size(); ++j) {
+      if (merged[j]) continue;
+      const ForbiddenRegion& fr = (*widened)[j].second;
+      ++out.facets;
+      const int node = pb.forbidden_region(fr.plus.centre, fr.plus.radius, fr.minus.centre, fr.minus.radius,
+                                           fr.normal, fr.offset, fr.half_width);
+      region.push_back(pb.negation(node));
+    }
   if (objective_ == PlacementObjective::Angle && pb.weighted_planes().empty())
     for (const Point3& p : sites_) pb.add_site({p[0], p[1], p[2]});  // nothing can become a sliver: maximise the distance
   pb.set_feasible_region(pb.all_of(std::move(region)));

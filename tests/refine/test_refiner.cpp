@@ -2244,6 +2244,100 @@ TEST(Refiner, MinimumDihedralAngleBound) {
   EXPECT_THROW(sr::refine(dt, [] { sr::RefineParams p; p.min_dihedral_deg = 75; return p; }()), std::invalid_argument);
 }
 
+// RefineParams::dihedral_retries. Oracle: after every insertion that the snow globe
+// moved clear of small angles (dihedral_cleared went up), no tet at the new vertex is
+// good by rho and sigma yet has an angle below the bound -- the tets such a placement
+// would otherwise have made, which the engine would then process again. Without retries
+// the same check finds such vertices, so it can fail.
+TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
+  const std::uint64_t seed = st::test_seed(29);
+  constexpr double kBound = 10;
+  struct Run {
+    std::size_t vertices = 0, checked = 0, offending_vertices = 0;
+    sr::RefineStats stats;
+  };
+  auto run = [&](int retries) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(300, seed));
+    sr::RefineParams params;
+    params.min_dihedral_deg = kBound;
+    params.dihedral_retries = retries;
+    params.progress_interval = 1;
+    Run out;
+    std::uint64_t cleared = 0;
+    std::vector<sc::TetId> star;
+    // Margins keep rounding (the tets' vertex order differs from the placement's) out of it.
+    const double below = (kBound - 1e-6) * std::numbers::pi / 180;
+    params.progress = [&](const sr::RefineStats& s) {  // after every insertion
+      const bool moved = s.dihedral_cleared > cleared;
+      cleared = s.dihedral_cleared;
+      if (s.steiner == 0 || (retries > 0 && !moved)) return true;  // without retries: every vertex
+      const sc::VertexId v = static_cast<sc::VertexId>(dt.vertex_capacity() - 1);
+      if (!dt.in_mesh(v)) return true;
+      ++out.checked;
+      dt.incident_tets(v, star);
+      for (sc::TetId t : star) {
+        if (dt.is_ghost(t)) continue;
+        const sc::VertexId* w = dt.vertices(t);
+        const double* p[4] = {dt.point(w[0]), dt.point(w[1]), dt.point(w[2]), dt.point(w[3])};
+        const sr::TetQuality q = sr::tet_quality(p[0], p[1], p[2], p[3]);
+        if (q.rho < 1.4 * (1 - 1e-9) && q.sigma > 0.02 * (1 + 1e-9) && q.min_dihedral < below) {
+          ++out.offending_vertices;
+          break;
+        }
+      }
+      return true;
+    };
+    const sr::RefineResult r = sr::refine(dt, params);
+    EXPECT_FALSE(r.budget_exhausted);
+    EXPECT_EQ(r.quality.poor_rho, 0u);
+    EXPECT_EQ(r.quality.small_dihedral, 0u);
+    EXPECT_TRUE(sc::check_validity(dt).valid());
+    out.vertices = r.quality.vertices;
+    out.stats = r.stats;
+    return out;
+  };
+  const Run off = run(0), on = run(3);
+  std::printf("seed %llu: %zu vertices without retries (%zu of %zu new vertices with a good tet under %g deg), "
+              "%zu with 3 (%llu placements offending, %llu cleared, %llu solves; %zu of those %zu)\n",
+              static_cast<unsigned long long>(seed), off.vertices, off.offending_vertices, off.checked, kBound,
+              on.vertices, static_cast<unsigned long long>(on.stats.dihedral_offending),
+              static_cast<unsigned long long>(on.stats.dihedral_cleared),
+              static_cast<unsigned long long>(on.stats.dihedral_resolves), on.offending_vertices, on.checked);
+  EXPECT_EQ(off.stats.dihedral_offending + off.stats.dihedral_cleared + off.stats.dihedral_resolves, 0u);
+  EXPECT_GT(off.offending_vertices, 0u) << "the oracle finds the tets retries avoid";
+  EXPECT_GT(on.stats.dihedral_cleared, 0u);
+  EXPECT_GE(on.stats.dihedral_resolves, on.stats.dihedral_cleared);
+  EXPECT_LE(on.stats.dihedral_cleared, on.stats.dihedral_offending);
+  EXPECT_EQ(on.checked, on.stats.dihedral_cleared) << "every cleared placement was inserted as placed";
+  EXPECT_EQ(on.offending_vertices, 0u);
+  EXPECT_LT(on.vertices, off.vertices);
+}
+
+TEST(Refiner, DihedralRetriesNeedADihedralBound) {
+  const std::uint64_t seed = st::test_seed(30);
+  auto run = [&](int retries) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(100, seed));
+    sr::RefineParams params;
+    params.dihedral_retries = retries;
+    return sr::refine(dt, params);
+  };
+  const sr::RefineResult a = run(0), b = run(5);
+  EXPECT_EQ(a.quality.vertices, b.quality.vertices) << "seed " << seed;
+  EXPECT_EQ(a.quality.tets, b.quality.tets);
+  EXPECT_EQ(a.stats.solves, b.stats.solves);
+  EXPECT_EQ(b.stats.dihedral_offending + b.stats.dihedral_resolves, 0u);
+  for (int bad : {-1, 17}) {
+    sc::Delaunay dt;
+    dt.insert_range(box_points(10, seed));
+    sr::RefineParams params;
+    params.min_dihedral_deg = 10;
+    params.dihedral_retries = bad;
+    EXPECT_THROW(sr::refine(dt, params), std::invalid_argument) << bad;
+  }
+}
+
 // --- The constructions -----------------------------------------------------------------
 
 TEST(Construction, SnowGlobePassesThroughTheSmallestFacet) {

@@ -99,7 +99,8 @@ class Delaunay : public TetMesh {
   // insertion of p would remove them; p must not coincide with a vertex.
   // Perturbation rank of p: larger than every vertex id (as if inserted next). An
   // insert of p right after (no change to the mesh and no other cavity search between)
-  // reuses this search instead of walking and searching again.
+  // reuses this search instead of walking and searching again, and so does asking again
+  // for the same p (the same tets; their order may differ from a search from another hint).
   void conflict_region(const double* p, std::vector<TetId>& out, VertexId hint = kNone) const;
   // A vertex nearest to p (distance comparisons in double: among near-ties, any).
   VertexId nearest_vertex(const double* p, VertexId hint = kNone) const;

@@ -62,8 +62,18 @@ struct RefineParams {
   // Dihedral bound in degrees for the same strategies (TetGen's -q ratio/angle): a tet
   // with a smaller dihedral angle is a sliver too. sigma_bar alone does not bound angles
   // (a tet with sigma = 0.06, half the regular tet's, can have a 3-degree dihedral).
-  // 0: off. The forbidden regions stay those of sigma_bar.
+  // 0: off. The forbidden regions stay those of sigma_bar (see dihedral_retries).
   double min_dihedral_deg = 0;
+  // Snow globe with distance maximisation and a dihedral bound: when the optimum would
+  // make a new tet good by rho and sigma but with a dihedral angle below the bound (it
+  // would be processed again later), solve again up to this many times with those
+  // facets' forbidden slabs widened to 1.3 times the point's distance from their planes,
+  // and take the first point that makes no such tet (else the one making fewest). The
+  // picking region and snow globe are unchanged, so is every guarantee. 0: off. Cost:
+  // one cavity search per placement, a solve per retry. Measured (2026-12-24, rho_bar
+  // 1.4, 10 degrees, 3 retries): 4-7% fewer vertices on the cube, graded and sphere
+  // inputs, 0-1% fewer on the boxes, 15-30% fewer Steiner points per second.
+  int dihedral_retries = 0;
   // Picking region: the ball at the circumcentre of radius min(R - gamma*l, delta*R);
   // every point of it is at least max(gamma*l, (1 - delta)*R) from every vertex. gamma
   // in [0, 1] (0: Li and Teng's delta*R alone), delta in (0, 1] (1: the paper's R -
@@ -222,6 +232,10 @@ struct RefineStats {
   std::uint64_t snow_globes_built = 0, snow_globes_absent = 0, torus_fallbacks = 0;
   std::uint64_t picking_empty = 0;  // no picking region (R <= gamma l, or a flat tet): circumcentre
   std::uint64_t sigma_relaxations = 0, forbidden_dropped = 0, optimizer_failed = 0;
+  // RefineParams::dihedral_retries: placements whose optimum would make a tet good but
+  // for a dihedral angle below the bound; of them, those moved to a point that makes
+  // none; and the solves spent on them (also counted in solves).
+  std::uint64_t dihedral_offending = 0, dihedral_cleared = 0, dihedral_resolves = 0;
   // Placement problems not solved: the boundary's constraints certainly leave nothing
   // (PlacementProblem::empty); they count as failed attempts.
   std::uint64_t placements_found_empty = 0;
