@@ -328,11 +328,13 @@ class OffCenterStrategy final : public SteinerStrategy {
   }
 };
 
-// The new tets an insertion of x would create with the finite facets of its cavity:
-// the smallest volume-edge ratio among those with rho < rho_bar (the slivers Li–Teng
-// avoid), +inf when there is none.
-double worst_sliver(const core::Delaunay& mesh, const double* x, double rho_bar, std::vector<TetId>& cavity,
-                    VertexId hint) {
+// How near the new tets an insertion of x would create with the finite facets of its
+// cavity come to being slivers: among those with rho < rho_bar (the slivers Li–Teng
+// avoid), the smallest sigma over sigma_bar and, with a dihedral bound (min_dihedral >
+// 0, radians: a tet with a smaller angle is a sliver too), the smallest angle over the
+// bound. x makes no sliver when the result is >= 1; +inf when no such tet exists.
+double sliver_margin(const core::Delaunay& mesh, const double* x, double rho_bar, double sigma_bar, double min_dihedral,
+                     std::vector<TetId>& cavity, VertexId hint) {
   cavity.clear();
   mesh.conflict_region(x, cavity, hint);
   std::unordered_set<TetId> in(cavity.begin(), cavity.end());
@@ -347,14 +349,17 @@ double worst_sliver(const core::Delaunay& mesh, const double* x, double rho_bar,
       const double* b = mesh.point(v[core::kFacetVertex[f][1]]);
       const double* cc = mesh.point(v[core::kFacetVertex[f][2]]);
       const TetQuality q = tet_quality(a, b, cc, x);
-      if (q.rho < rho_bar) worst = std::min(worst, q.sigma);
+      if (!(q.rho < rho_bar)) continue;
+      if (sigma_bar > 0) worst = std::min(worst, q.sigma / sigma_bar);
+      if (min_dihedral > 0) worst = std::min(worst, q.min_dihedral / min_dihedral);
     }
   }
   return worst;
 }
 
 // Li and Teng: random points of the picking region until one makes no new tet a small
-// sliver (sigma < sigma_bar among those with rho < rho_bar); after kTries, the best.
+// sliver (sigma < sigma_bar, or a dihedral angle under the bound, among those with rho <
+// rho_bar); after kTries, the best.
 class LiTengStrategy final : public SteinerStrategy {
  public:
   const char* name() const noexcept override { return "liteng"; }
@@ -363,6 +368,7 @@ class LiTengStrategy final : public SteinerStrategy {
     const auto pick = picking_region(t.p.data(), ctx.params.gamma, ctx.params.delta);
     if (!pick) return circumcentre_of(t);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const double min_dihedral = ctx.params.min_dihedral_deg * (std::numbers::pi / 180.0);
     Placement best{t.circumcentre, Branch::PickingBestRandom};
     double best_value = -1;
     for (int i = 0; i < kTries; ++i) {
@@ -376,8 +382,9 @@ class LiTengStrategy final : public SteinerStrategy {
       ++ctx.stats.liteng_tries;
       const core::Location loc = ctx.mesh.locate(x.data(), t.v[0]);
       if (loc.outside || loc.vertex != core::kNone) continue;
-      const double w = worst_sliver(ctx.mesh, x.data(), ctx.params.rho_bar, cavity_, t.v[0]);
-      if (w >= ctx.params.sigma_bar) return {x, Branch::PickingRandom};
+      const double w = sliver_margin(ctx.mesh, x.data(), ctx.params.rho_bar, ctx.params.sigma_bar, min_dihedral, cavity_,
+                                     t.v[0]);
+      if (w >= 1) return {x, Branch::PickingRandom};
       if (w > best_value) best_value = w, best.point = x;
     }
     return best_value >= 0 ? best : circumcentre_of(t);  // no try inside the domain: the circumcentre

@@ -2288,11 +2288,14 @@ TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
       }
       return true;
     };
-    const sr::RefineResult r = sr::refine(dt, params);
+    sr::EventLog log;
+    const sr::RefineResult r = sr::refine(dt, params, &log);
     EXPECT_FALSE(r.budget_exhausted);
     EXPECT_EQ(r.quality.poor_rho, 0u);
     EXPECT_EQ(r.quality.small_dihedral, 0u);
     EXPECT_TRUE(sc::check_validity(dt).valid());
+    check_log(log, params);  // the moved points stay in the picking region, the order stays
+    check_inside_box(dt, 1, 1, 1);
     out.vertices = r.quality.vertices;
     out.stats = r.stats;
     return out;
@@ -2312,6 +2315,51 @@ TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
   EXPECT_EQ(on.checked, on.stats.dihedral_cleared) << "every cleared placement was inserted as placed";
   EXPECT_EQ(on.offending_vertices, 0u);
   EXPECT_LT(on.vertices, off.vertices);
+}
+
+// Li-Teng with a dihedral bound: a try is accepted only when no new tet good by rho has
+// sigma < sigma_bar or an angle under the bound. Oracle: the star of every vertex so
+// accepted (PickingRandom) has no such tet (brute force over the new vertex's tets).
+TEST(Refiner, LiTengTriesAvoidSmallDihedralAngles) {
+  const std::uint64_t seed = st::test_seed(31);
+  constexpr double kBound = 10;
+  sc::Delaunay dt;
+  dt.insert_range(box_points(200, seed));
+  sr::RefineParams params;
+  params.strategy = sr::StrategyKind::LiTeng;
+  params.min_dihedral_deg = kBound;
+  params.progress_interval = 1;
+  std::uint64_t accepted = 0, checked = 0, offending = 0;
+  std::vector<sc::TetId> star;
+  const double below = (kBound - 1e-6) * std::numbers::pi / 180;
+  params.progress = [&](const sr::RefineStats& s) {
+    const std::uint64_t now = s.by_branch[static_cast<int>(sr::Branch::PickingRandom)];
+    const bool fresh = now > accepted;
+    accepted = now;
+    if (!fresh) return true;
+    const sc::VertexId v = static_cast<sc::VertexId>(dt.vertex_capacity() - 1);
+    ++checked;
+    dt.incident_tets(v, star);
+    for (sc::TetId t : star) {
+      if (dt.is_ghost(t)) continue;
+      const sc::VertexId* w = dt.vertices(t);
+      const sr::TetQuality q = sr::tet_quality(dt.point(w[0]), dt.point(w[1]), dt.point(w[2]), dt.point(w[3]));
+      if (q.rho < 1.4 * (1 - 1e-9) && (q.min_dihedral < below || q.sigma < 0.02 * (1 - 1e-9))) {
+        ++offending;
+        break;
+      }
+    }
+    return true;
+  };
+  const sr::RefineResult r = sr::refine(dt, params);
+  std::printf("seed %llu: %zu vertices, %llu accepted tries checked, %llu with a sliver in their star\n",
+              static_cast<unsigned long long>(seed), r.quality.vertices, static_cast<unsigned long long>(checked),
+              static_cast<unsigned long long>(offending));
+  EXPECT_FALSE(r.budget_exhausted);
+  EXPECT_EQ(r.quality.small_dihedral, 0u);
+  EXPECT_GT(checked, 100u);
+  EXPECT_EQ(offending, 0u);
+  EXPECT_TRUE(sc::check_validity(dt).valid());
 }
 
 TEST(Refiner, DihedralRetriesNeedADihedralBound) {
