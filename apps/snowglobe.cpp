@@ -425,12 +425,17 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
                 static_cast<unsigned long long>(st.solver_mpfr_signs), static_cast<unsigned long long>(st.solver_exact_signs),
                 static_cast<unsigned long long>(st.solver_approximate), st.solver_seconds);
-  if (params.dihedral_retries > 0 && params.min_dihedral_deg > 0)
-    std::printf("dihedral    %llu placements would make a tet with a dihedral angle < %g deg that is otherwise good, %llu "
-                "of them moved clear by %llu more solves (--dihedral-retries %d)\n",
-                static_cast<unsigned long long>(st.dihedral_offending), params.min_dihedral_deg,
-                static_cast<unsigned long long>(st.dihedral_cleared), static_cast<unsigned long long>(st.dihedral_resolves),
-                params.dihedral_retries);
+  if (params.min_dihedral_deg > 0 && st.tets_processed > 0) {
+    std::printf("dihedral    %llu of the tets processed were poor only by the %g-degree bound",
+                static_cast<unsigned long long>(st.dihedral_slivers_processed), params.min_dihedral_deg);
+    if (params.dihedral_retries > 0 && params.strategy == rf::StrategyKind::SnowGlobeDistance)
+      std::printf("; %llu placements would have made one, %llu of them moved clear by %llu more solves (--dihedral-retries %d)",
+                  static_cast<unsigned long long>(st.dihedral_offending), static_cast<unsigned long long>(st.dihedral_cleared),
+                  static_cast<unsigned long long>(st.dihedral_resolves), params.dihedral_retries);
+    else if (params.strategy == rf::StrategyKind::SnowGlobeDistance && st.dihedral_slivers_processed > 0)
+      std::printf(" (--dihedral-retries 3 keeps most placements from making them: fewer vertices, slower)");
+    std::printf("\n");
+  }
   std::printf("mesh        %zu vertices, %zu tets (%zu flat boundary tets left out)\n", q.vertices, q.tets,
               r.flat_boundary_tets.size());
   // (RefineStats::boundary_area_excess: the flat tets left out move it by far less.)

@@ -158,11 +158,11 @@ set_tests_properties(cli.mesh_no_boundary_constraints_flat_tets PROPERTIES
   PASS_REGULAR_EXPRESSION "check       valid" TIMEOUT 60 LABELS cli)
 add_test(NAME cli.mesh_min_dihedral COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz --min-dihedral 10 --check)
 set_tests_properties(cli.mesh_min_dihedral PROPERTIES
-  PASS_REGULAR_EXPRESSION "bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
+  PASS_REGULAR_EXPRESSION "dihedral    [1-9][0-9]* of the tets processed were poor only by the 10-degree bound \\(--dihedral-retries 3.*bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg" LABELS cli)
 add_test(NAME cli.mesh_dihedral_retries COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz
   --min-dihedral 10 --dihedral-retries 3 --check)
 set_tests_properties(cli.mesh_dihedral_retries PROPERTIES
-  PASS_REGULAR_EXPRESSION "dihedral    [1-9][0-9]* placements would make a tet with a dihedral angle < 10 deg that is otherwise good, [1-9][0-9]* of them moved clear.*bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg.*check       valid" LABELS cli)
+  PASS_REGULAR_EXPRESSION "dihedral    [0-9]+ of the tets processed were poor only by the 10-degree bound; [1-9][0-9]* placements would have made one, [1-9][0-9]* of them moved clear.*bounds      met: 0 tets with rho >= 1.4, 0 with sigma < 0.02, 0 with a dihedral angle < 10 deg.*check       valid" LABELS cli)
 add_test(NAME cli.mesh_bad_dihedral_retries COMMAND snowglobe_cli mesh ${PROJECT_SOURCE_DIR}/examples/data/cube1000.xyz
   --min-dihedral 10 --dihedral-retries 17)
 set_tests_properties(cli.mesh_bad_dihedral_retries PROPERTIES

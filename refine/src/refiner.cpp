@@ -374,6 +374,9 @@ class Engine {
     const Measure q = measure(pp);
     t.circumcentre = q.centre;
     poor(q, pp, t.sliver);
+    // (poor() tests the dihedral bound last: a sliver by it alone has sigma >= sigma_bar.)
+    if (t.sliver && min_dihedral_ > 0 && !(p_.sigma_bar > 0 && volume_edge_ratio(q.volume, q.shortest2) < p_.sigma_bar))
+      ++stats_.dihedral_slivers_processed;
 
     Placement pl = s_.place(ctx_, t);
     const double* x = pl.point.data();

@@ -2314,6 +2314,8 @@ TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
   EXPECT_LE(on.stats.dihedral_cleared, on.stats.dihedral_offending);
   EXPECT_EQ(on.checked, on.stats.dihedral_cleared) << "every cleared placement was inserted as placed";
   EXPECT_EQ(on.offending_vertices, 0u);
+  EXPECT_LT(on.stats.dihedral_slivers_processed, off.stats.dihedral_slivers_processed);
+  EXPECT_GT(off.stats.dihedral_slivers_processed, 0u);
   EXPECT_LT(on.vertices, off.vertices);
 }
 

@@ -236,6 +236,8 @@ struct RefineStats {
   // for a dihedral angle below the bound; of them, those moved to a point that makes
   // none; and the solves spent on them (also counted in solves).
   std::uint64_t dihedral_offending = 0, dihedral_cleared = 0, dihedral_resolves = 0;
+  // With a dihedral bound: tets processed that were poor by it alone (sigma >= sigma_bar).
+  std::uint64_t dihedral_slivers_processed = 0;
   // Placement problems not solved: the boundary's constraints certainly leave nothing
   // (PlacementProblem::empty); they count as failed attempts.
   std::uint64_t placements_found_empty = 0;
