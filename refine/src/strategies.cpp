@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -243,13 +243,13 @@ bool slab_misses(const double* a, const double* b, const double* c, double sigma
   return off > (6.0 * sigma * l2 * std::sqrt(l2) + pick.radius * nn) * (1 + 1e-6) + 1e-9 * nn * scale;
 }
 
+// A facet's forbidden region with the facet's sorted vertex ids.
+using KeyedRegion = std::pair<std::array<VertexId, 3>, ForbiddenRegion>;
+
 // A placement problem's parts that do not depend on sigma_bar, gathered once per poor
 // tet (placement_problem's contract): the snow-globe strategy poses up to five problems
 // for one tet (sigma_bar, no forbidden regions, sigma_bar halved three times), and
 // gathering the members, faces, sites and boundary constraints was most of building each.
-// A facet's forbidden region with the facet's sorted vertex ids.
-using KeyedRegion = std::pair<std::array<VertexId, 3>, ForbiddenRegion>;
-
 class PlacementBuilder {
  public:
   // sigma_cap: the largest sigma_bar problem() will be asked for (its slabs are the
@@ -432,6 +432,21 @@ std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const do
   return out;
 }
 
+// One solve of a placement problem in the statistics (facets: whether its facets were
+// forbidden regions or weighted planes, rather than left out).
+void count_solve(RefineStats& st, const solver::SolverResult& r, const PlacementProblem& pp, bool facets) {
+  ++st.solves;
+  st.solver_combinations += r.stats.combinations;
+  st.solver_candidates += r.stats.candidates;
+  st.solver_escalated += r.stats.escalated;
+  st.solver_mpfr_signs += r.stats.decided_in_mpfr;
+  st.solver_approximate += r.approximate;
+  st.solver_exact_signs += r.stats.exact_signs;
+  st.solver_seconds += r.stats.seconds;
+  st.solver_sites += pp.problem.sites().size();
+  st.solver_forbidden += facets ? pp.facets : 0;
+}
+
 // Strategies 4 and 5: the certified optimizer over the placement problem, with the
 // fallbacks of DESIGN.md section 3 when the feasible set is empty. Distance: sigma_bar
 // halved up to three times, then the region without forbidden regions; when even that is
@@ -480,16 +495,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         return std::nullopt;
       }
       const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
-      ++st.solves;
-      st.solver_combinations += r.stats.combinations;
-      st.solver_candidates += r.stats.candidates;
-      st.solver_escalated += r.stats.escalated;
-      st.solver_mpfr_signs += r.stats.decided_in_mpfr;
-      st.solver_approximate += r.approximate;
-      st.solver_exact_signs += r.stats.exact_signs;
-      st.solver_seconds += r.stats.seconds;
-      st.solver_sites += pp->problem.sites().size();
-      st.solver_forbidden += forbid || objective_ == PlacementObjective::Angle ? pp->facets : 0;
+      count_solve(st, r, *pp, forbid || objective_ == PlacementObjective::Angle);
       if (r.status != solver::SolverResult::Status::Optimal) return std::nullopt;
       return Point3{r.point[0], r.point[1], r.point[2]};
     };
@@ -561,17 +567,8 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       const auto pp = builder.problem(ctx.params.sigma_bar, true, std::numeric_limits<std::size_t>::max(), &widened);
       if (!pp || pp->empty) break;
       const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
-      ++st.solves;
+      count_solve(st, r, *pp, true);
       ++st.dihedral_resolves;
-      st.solver_combinations += r.stats.combinations;
-      st.solver_candidates += r.stats.candidates;
-      st.solver_escalated += r.stats.escalated;
-      st.solver_mpfr_signs += r.stats.decided_in_mpfr;
-      st.solver_approximate += r.approximate;
-      st.solver_exact_signs += r.stats.exact_signs;
-      st.solver_seconds += r.stats.seconds;
-      st.solver_sites += pp->problem.sites().size();
-      st.solver_forbidden += pp->facets;
       if (r.status != solver::SolverResult::Status::Optimal) break;  // widened out of room
       point = Point3{r.point[0], r.point[1], r.point[2]};
     }
