@@ -69,10 +69,12 @@ struct RefineParams {
   // would be processed again later), solve again up to this many times with those
   // facets' forbidden slabs widened to 1.3 times the point's distance from their planes,
   // and take the first point that makes no such tet (else the one making fewest). The
-  // picking region and snow globe are unchanged, so is every guarantee. 0: off. Cost:
-  // one cavity search per placement, a solve per retry. Measured (2026-12-24, rho_bar
-  // 1.4, 10 degrees, 3 retries): 4-7% fewer vertices on the cube, graded and sphere
-  // inputs, 0-1% fewer on the boxes, 15-30% fewer Steiner points per second.
+  // picking region and snow globe are unchanged, so is every guarantee. In [0, 16]; 0:
+  // off. Cost: one cavity search per placement (the insertion reuses it), a solve per
+  // retry. Measured (2026-12-24, rho_bar 1.4, 3 retries): at 10 degrees 6-7% fewer
+  // vertices on bench_refine's cube, graded and sphere inputs, 0.3% fewer on the
+  // boxes, and 21-25% fewer Steiner points per second; on the README example 8,548
+  // vertices instead of 9,048 at 10 degrees, 16,595 instead of 39,594 at 20 (and faster).
   int dihedral_retries = 0;
   // Picking region: the ball at the circumcentre of radius min(R - gamma*l, delta*R);
   // every point of it is at least max(gamma*l, (1 - delta)*R) from every vertex. gamma
