@@ -500,11 +500,13 @@ class SnowGlobeStrategy final : public SteinerStrategy {
       return Point3{r.point[0], r.point[1], r.point[2]};
     };
     const bool forbid = objective_ == PlacementObjective::Distance && sigma_bar > 0;
-    if (auto x = attempt(sigma_bar, forbid, true)) {
-      if (ctx.params.dihedral_retries > 0 && ctx.params.min_dihedral_deg > 0 && forbid && !torus)
-        return {avoid_small_dihedrals(ctx, t, builder, options, *x), Branch::SnowGlobe};
-      return {*x, torus ? Branch::Torus : Branch::SnowGlobe};
-    }
+    // An optimum of a problem with forbidden regions at this sigma, steered clear of
+    // small dihedral angles when asked (RefineParams::dihedral_retries).
+    const bool retry = forbid && ctx.params.dihedral_retries > 0 && ctx.params.min_dihedral_deg > 0;
+    auto placed = [&](const Point3& x, double sigma, Branch branch) -> Placement {
+      return {retry ? avoid_small_dihedrals(ctx, t, builder, options, x, sigma) : x, torus ? Branch::Torus : branch};
+    };
+    if (auto x = attempt(sigma_bar, forbid, true)) return placed(*x, sigma_bar, Branch::SnowGlobe);
     // No picking region, or no snow globe without the torus fallback: the circumcentre.
     if (no_problem) return circumcentre_of(t);
     // (A region the boundary certainly empties stays empty for every sigma.)
@@ -530,19 +532,20 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     for (int k = 0; k < kRelaxations; ++k) {
       sigma *= 0.5;
       ++st.sigma_relaxations;
-      if (builder.clear_of_forbidden(*free, sigma)) return {*free, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
-      if (auto x = attempt(sigma, true, false)) return {*x, torus ? Branch::Torus : Branch::SnowGlobeRelaxed};
+      if (builder.clear_of_forbidden(*free, sigma)) return placed(*free, sigma, Branch::SnowGlobeRelaxed);
+      if (auto x = attempt(sigma, true, false)) return placed(*x, sigma, Branch::SnowGlobeRelaxed);
     }
     return {*free, torus ? Branch::Torus : Branch::SnowGlobeUnforbidden};
   }
 
  private:
-  // RefineParams::dihedral_retries, from the first problem's optimum x: the first point
-  // that makes no offender (dihedral_offenders), else the one making fewest (the earlier
-  // on a tie). Each round widens the offenders found so far (a facet's widest) and
-  // solves again inside the same snow globe and picking region.
+  // RefineParams::dihedral_retries, from x, an optimum of the problem at sigma (its
+  // forbidden regions, a torus problem's too): the first point that makes no offender
+  // (dihedral_offenders), else the one making fewest (the earlier on a tie). Each round
+  // widens the offenders found so far (a facet's widest) and solves that problem again:
+  // the same snow globe (or torus) and picking region.
   Point3 avoid_small_dihedrals(const StrategyContext& ctx, const PoorTet& t, const PlacementBuilder& builder,
-                               const solver::SolverOptions& options, const Point3& x) {
+                               const solver::SolverOptions& options, const Point3& x, double sigma) {
     RefineStats& st = ctx.stats;
     const double bound = ctx.params.min_dihedral_deg * (std::numbers::pi / 180.0);
     const double cos_bound = std::cos(bound), sin_bound = std::sin(bound);
@@ -564,7 +567,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
         if (same == widened.end()) widened.push_back(o);
         else same->second.half_width = std::max(same->second.half_width, o.second.half_width);
       }
-      const auto pp = builder.problem(ctx.params.sigma_bar, true, std::numeric_limits<std::size_t>::max(), &widened);
+      const auto pp = builder.problem(sigma, true, std::numeric_limits<std::size_t>::max(), &widened);
       if (!pp || pp->empty) break;
       const solver::SolverResult r = solver::solve_branch_and_bound(pp->problem, options);
       count_solve(st, r, *pp, true);
