@@ -64,17 +64,19 @@ struct RefineParams {
   // (a tet with sigma = 0.06, half the regular tet's, can have a 3-degree dihedral).
   // 0: off. The forbidden regions stay those of sigma_bar (see dihedral_retries).
   double min_dihedral_deg = 0;
-  // Snow globe with distance maximisation and a dihedral bound: when the optimum would
-  // make a new tet good by rho and sigma but with a dihedral angle below the bound (it
-  // would be processed again later), solve again up to this many times with those
-  // facets' forbidden slabs widened to 1.3 times the point's distance from their planes,
-  // and take the first point that makes no such tet (else the one making fewest). The
-  // picking region and snow globe are unchanged, so is every guarantee. In [0, 16]; 0:
-  // off. Cost: one cavity search per placement (the insertion reuses it), a solve per
-  // retry. Measured (2026-12-24, rho_bar 1.4, 3 retries): at 10 degrees 6-7% fewer
-  // vertices on bench_refine's cube, graded and sphere inputs, 0.3% fewer on the
-  // boxes, and 21-25% fewer Steiner points per second; on the README example 8,548
-  // vertices instead of 9,048 at 10 degrees, 16,595 instead of 39,594 at 20 (and faster).
+  // Snow globe with distance maximisation and a dihedral bound: when an optimum (of a
+  // problem with forbidden regions: sigma_bar's, a relaxed one's, a torus problem's)
+  // would make a new tet good by rho and sigma but with a dihedral angle below the bound
+  // (it would be processed again later), solve that problem again up to this many times
+  // with those facets' forbidden slabs widened to 1.3 times the point's distance from
+  // their planes, and take the first point that makes no such tet (else the one making
+  // fewest). The picking region and snow globe (or torus) are unchanged, so is every
+  // guarantee. In [0, 16]; 0: off. Cost: one cavity search per placement (the insertion
+  // reuses it), a solve per retry. Measured (2026-12-24, rho_bar 1.4, 3 retries): at 10
+  // degrees 7-8% fewer vertices on bench_refine's cube, graded and sphere inputs, 1.5%
+  // more on the boxes, and 20-28% fewer Steiner points per second; on the README example
+  // 8,483 vertices instead of 9,048 at 10 degrees, 15,980 instead of 39,594 at 20 (and
+  // faster).
   int dihedral_retries = 0;
   // Picking region: the ball at the circumcentre of radius min(R - gamma*l, delta*R);
   // every point of it is at least max(gamma*l, (1 - delta)*R) from every vertex. gamma
