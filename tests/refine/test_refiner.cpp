@@ -2244,6 +2244,25 @@ TEST(Refiner, MinimumDihedralAngleBound) {
   EXPECT_THROW(sr::refine(dt, [] { sr::RefineParams p; p.min_dihedral_deg = 75; return p; }()), std::invalid_argument);
 }
 
+// Whether a tet at vertex v is good by rho (< 1.4) but has a dihedral angle under
+// bound_deg (only those with sigma >= 0.02 count), or, with sigma_too, any sigma < 0.02:
+// the tets a placement is to avoid making. Margins keep rounding out of it (the tets'
+// vertex order differs from the placement's). Brute force over v's star.
+bool star_makes_sliver(const sc::Delaunay& dt, sc::VertexId v, double bound_deg, bool sigma_too) {
+  const double below = (bound_deg - 1e-6) * std::numbers::pi / 180;
+  std::vector<sc::TetId> star;
+  dt.incident_tets(v, star);
+  for (sc::TetId t : star) {
+    if (dt.is_ghost(t)) continue;
+    const sc::VertexId* w = dt.vertices(t);
+    const sr::TetQuality q = sr::tet_quality(dt.point(w[0]), dt.point(w[1]), dt.point(w[2]), dt.point(w[3]));
+    if (!(q.rho < 1.4 * (1 - 1e-9))) continue;
+    if (sigma_too ? (q.min_dihedral < below || q.sigma < 0.02 * (1 - 1e-9)) : (q.sigma > 0.02 * (1 + 1e-9) && q.min_dihedral < below))
+      return true;
+  }
+  return false;
+}
+
 // RefineParams::dihedral_retries. Oracle: after every insertion that the snow globe
 // moved clear of small angles (dihedral_cleared went up), no tet at the new vertex is
 // good by rho and sigma yet has an angle below the bound -- the tets such a placement
@@ -2265,9 +2284,6 @@ TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
     params.progress_interval = 1;
     Run out;
     std::uint64_t cleared = 0;
-    std::vector<sc::TetId> star;
-    // Margins keep rounding (the tets' vertex order differs from the placement's) out of it.
-    const double below = (kBound - 1e-6) * std::numbers::pi / 180;
     params.progress = [&](const sr::RefineStats& s) {  // after every insertion
       const bool moved = s.dihedral_cleared > cleared;
       cleared = s.dihedral_cleared;
@@ -2275,17 +2291,7 @@ TEST(Refiner, DihedralRetriesSteerClearOfSmallAngles) {
       const sc::VertexId v = static_cast<sc::VertexId>(dt.vertex_capacity() - 1);
       if (!dt.in_mesh(v)) return true;
       ++out.checked;
-      dt.incident_tets(v, star);
-      for (sc::TetId t : star) {
-        if (dt.is_ghost(t)) continue;
-        const sc::VertexId* w = dt.vertices(t);
-        const double* p[4] = {dt.point(w[0]), dt.point(w[1]), dt.point(w[2]), dt.point(w[3])};
-        const sr::TetQuality q = sr::tet_quality(p[0], p[1], p[2], p[3]);
-        if (q.rho < 1.4 * (1 - 1e-9) && q.sigma > 0.02 * (1 + 1e-9) && q.min_dihedral < below) {
-          ++out.offending_vertices;
-          break;
-        }
-      }
+      if (star_makes_sliver(dt, v, kBound, false)) ++out.offending_vertices;
       return true;
     };
     sr::EventLog log;
@@ -2332,8 +2338,6 @@ TEST(Refiner, LiTengTriesAvoidSmallDihedralAngles) {
   params.min_dihedral_deg = kBound;
   params.progress_interval = 1;
   std::uint64_t accepted = 0, checked = 0, offending = 0;
-  std::vector<sc::TetId> star;
-  const double below = (kBound - 1e-6) * std::numbers::pi / 180;
   params.progress = [&](const sr::RefineStats& s) {
     const std::uint64_t now = s.by_branch[static_cast<int>(sr::Branch::PickingRandom)];
     const bool fresh = now > accepted;
@@ -2341,16 +2345,7 @@ TEST(Refiner, LiTengTriesAvoidSmallDihedralAngles) {
     if (!fresh) return true;
     const sc::VertexId v = static_cast<sc::VertexId>(dt.vertex_capacity() - 1);
     ++checked;
-    dt.incident_tets(v, star);
-    for (sc::TetId t : star) {
-      if (dt.is_ghost(t)) continue;
-      const sc::VertexId* w = dt.vertices(t);
-      const sr::TetQuality q = sr::tet_quality(dt.point(w[0]), dt.point(w[1]), dt.point(w[2]), dt.point(w[3]));
-      if (q.rho < 1.4 * (1 - 1e-9) && (q.min_dihedral < below || q.sigma < 0.02 * (1 - 1e-9))) {
-        ++offending;
-        break;
-      }
-    }
+    if (star_makes_sliver(dt, v, kBound, true)) ++offending;
     return true;
   };
   const sr::RefineResult r = sr::refine(dt, params);
