@@ -425,7 +425,8 @@ int run_mesh(const std::vector<std::string>& args) {
                 static_cast<unsigned long long>(st.solver_combinations), static_cast<unsigned long long>(st.solver_escalated),
                 static_cast<unsigned long long>(st.solver_mpfr_signs), static_cast<unsigned long long>(st.solver_exact_signs),
                 static_cast<unsigned long long>(st.solver_approximate), st.solver_seconds);
-  if (params.min_dihedral_deg > 0 && st.tets_processed > 0) {
+  if (params.min_dihedral_deg > 0 && st.tets_processed > 0 && params.strategy != rf::StrategyKind::Circumcenter &&
+      params.strategy != rf::StrategyKind::OffCenter) {  // (the strategies that remove slivers)
     std::printf("dihedral    %llu of the tets processed were poor only by the %g-degree bound",
                 static_cast<unsigned long long>(st.dihedral_slivers_processed), params.min_dihedral_deg);
     if (params.dihedral_retries > 0 && params.strategy == rf::StrategyKind::SnowGlobeDistance)

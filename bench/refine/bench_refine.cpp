@@ -375,7 +375,7 @@ int run(int argc, char** argv) {
       variants.push_back({k, angle});
   // The snow globe steering clear of small dihedral angles (RefineParams::dihedral_retries).
   constexpr int kRetries = 3;
-  if (angle > 0 && (only.empty() || only == "snowglobe")) variants.push_back({sr::StrategyKind::SnowGlobeDistance, angle, kRetries});
+  if (angle > 0) variants.push_back({sr::StrategyKind::SnowGlobeDistance, angle, kRetries});
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
     if (in.name.find(input_filter) == std::string::npos) continue;
