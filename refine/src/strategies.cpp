@@ -395,15 +395,16 @@ class LiTengStrategy final : public SteinerStrategy {
   std::vector<TetId> cavity_;
 };
 
-// The facets g of x's cavity whose new tet (g, x) would be good by rho and sigma but
+// The facets g of x's cavity whose new tet (g, x) would be good by rho and sigma_bar but
 // have a dihedral angle below the bound (RefineParams::dihedral_retries), each with its
-// forbidden region widened to 1.3 times x's distance from g's plane. (A tet good by rho
+// forbidden region at sigma (the problem's) widened to 1.3 times x's distance from g's
+// plane. (A tet good by rho
 // has x inside g's pair of balls, so the widened region holds x.) The factor was chosen
 // on the README example at 10 degrees: 1.1 / 1.3 / 1.6 / 2.5 gave 8,605 / 8,535 / 8,573 /
 // 8,642 vertices. The cavity search is the engine's next one (Delaunay reuses it).
 // O(cavity).
 std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const double* x, const RefineParams& params,
-                                            double cos_bound, double sin_bound, VertexId hint,
+                                            double sigma, double cos_bound, double sin_bound, VertexId hint,
                                             std::vector<TetId>& cavity) {
   constexpr double kWiden = 1.3;
   std::vector<KeyedRegion> out;
@@ -420,7 +421,7 @@ std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const do
       if (!has_dihedral_below(a, b, d, x, cos_bound, sin_bound)) continue;  // (first: no atan2)
       const TetQuality q = tet_quality(a, b, d, x);
       if (!(q.rho < params.rho_bar) || !(q.sigma >= params.sigma_bar)) continue;  // poor anyway
-      auto fr = forbidden_region(a, b, d, params.rho_bar, params.sigma_bar);
+      auto fr = forbidden_region(a, b, d, params.rho_bar, sigma);  // (the problem's slab, at least)
       if (!fr) continue;
       const double off = std::fabs(fr->normal[0] * x[0] + fr->normal[1] * x[1] + fr->normal[2] * x[2] - fr->offset);
       fr->half_width = std::max(fr->half_width, kWiden * off);
@@ -554,7 +555,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     std::size_t best_count = std::numeric_limits<std::size_t>::max();
     for (int round = 0;; ++round) {
       const std::vector<KeyedRegion> found =
-          dihedral_offenders(ctx.mesh, point.data(), ctx.params, cos_bound, sin_bound, t.v[0], cavity_);
+          dihedral_offenders(ctx.mesh, point.data(), ctx.params, sigma, cos_bound, sin_bound, t.v[0], cavity_);
       if (found.size() < best_count) best = point, best_count = found.size();
       if (round == 0 && !found.empty()) ++st.dihedral_offending;
       if (found.empty()) {
