@@ -275,7 +275,7 @@ int run_mesh(const std::vector<std::string>& args) {
     else if (a == "--sigma") params.sigma_bar = parse_number(a, value());
     else if (a == "--min-dihedral") params.min_dihedral_deg = parse_number(a, value());
     else if (a == "--dihedral-retries")
-      params.dihedral_retries = static_cast<int>(std::min<std::uint64_t>(parse_whole(a, value(), false), 1000));
+      params.dihedral_retries = static_cast<int>(std::min<std::uint64_t>(parse_whole(a, value(), true), 1000));
     else if (a == "--no-boundary-constraints") params.boundary_constraints = false;
     else if (a == "--gamma") params.gamma = parse_number(a, value());
     else if (a == "--delta") params.delta = parse_number(a, value());
