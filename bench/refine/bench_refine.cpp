@@ -1,7 +1,7 @@
 // Refinement benchmark (issue 5): every strategy on the same inputs, with TetGen's -q at
 // the same radius-edge bound on the identical points in the same run, and one table.
 //
-//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only NAME] [--input TEXT] [--no-tetgen] [--repeat N]
+//   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--only NAME] [--input TEXT] [--no-tetgen] [--repeat N]
 //   bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]
 //
 // The second form is the vertex-count target of issue 5 (snow globe with distance
@@ -20,7 +20,9 @@
 // (tetgen -rq<R>), timed together from the outside, once with its default mesh
 // optimisation and once with -O0 (no post-processing, like ours). Its output is read
 // back and measured with the same quality code as ours. The sliver-removing strategies
-// run again with the dihedral bound A (default 10 degrees), beside tetgen -q<R>/<A>.
+// run again with the dihedral bound A (default 10 degrees), beside tetgen -q<R>/<A>, and
+// the snow globe once more with K dihedral retries (RefineParams::dihedral_retries;
+// default 3, 0 leaves that row out).
 // Each row runs N times (--repeat; default 3, 1 in smoke mode), ours and TetGen's alike,
 // and reports the median time with the spread: the machine is shared, and one run of a
 // fifth of a second can land in a slow phase.
@@ -301,6 +303,7 @@ int run(int argc, char** argv) {
   std::string only, input_filter;  // --input: the inputs whose name contains it
   bool tetgen = true;
   int repeat = smoke ? 1 : 3;
+  int retries = 3;  // --dihedral-retries
   std::vector<double> ratio_rhos;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -313,16 +316,21 @@ int run(int argc, char** argv) {
     else if (a == "--delta" && i + 1 < argc) delta = std::atof(argv[++i]);
     else if (a == "--no-tetgen") tetgen = false;
     else if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
+    else if (a == "--dihedral-retries" && i + 1 < argc) retries = std::atoi(argv[++i]);
     else if (a == "--vertex-ratio" && i + 1 < argc) {
       std::stringstream list(argv[++i]);
       for (std::string item; std::getline(list, item, ',');) ratio_rhos.push_back(std::atof(item.c_str()));
     }
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
-      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--gamma G] [--delta D] [--only STRATEGY] [--input TEXT] [--no-tetgen] [--repeat N]\n"
+      std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--only STRATEGY] [--input TEXT] [--no-tetgen] [--repeat N]\n"
                            "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]\n");
       return 2;
     }
+  }
+  if (retries < 0 || retries > 16) {  // RefineParams::dihedral_retries' range
+    std::fprintf(stderr, "bench_refine: --dihedral-retries: %d is not in [0, 16]\n", retries);
+    return 2;
   }
   for (double r : ratio_rhos)
     if (!(r > 0.62)) {  // sqrt(6)/4 ~ 0.612: no tet meets a smaller bound
@@ -374,8 +382,7 @@ int run(int argc, char** argv) {
     for (sr::StrategyKind k : {sr::StrategyKind::LiTeng, sr::StrategyKind::SnowGlobeDistance, sr::StrategyKind::SnowGlobeAngle})
       variants.push_back({k, angle});
   // The snow globe steering clear of small dihedral angles (RefineParams::dihedral_retries).
-  constexpr int kRetries = 3;
-  if (angle > 0) variants.push_back({sr::StrategyKind::SnowGlobeDistance, angle, kRetries});
+  if (angle > 0 && retries > 0) variants.push_back({sr::StrategyKind::SnowGlobeDistance, angle, retries});
   int failures = 0;
   for (const Input& in : inputs(smoke)) {
     if (in.name.find(input_filter) == std::string::npos) continue;
@@ -398,7 +405,8 @@ int run(int argc, char** argv) {
       std::snprintf(method, sizeof method, v.min_dihedral > 0 ? "%s, dihedral >= %g" : "%s", sr::strategy_name(v.kind),
                     v.min_dihedral);
       if (v.dihedral_retries > 0)
-        std::snprintf(method + std::strlen(method), sizeof method - std::strlen(method), ", %d retries", v.dihedral_retries);
+        std::snprintf(method + std::strlen(method), sizeof method - std::strlen(method), ", %d %s", v.dihedral_retries,
+                      v.dihedral_retries == 1 ? "retry" : "retries");
       Row row{in.name, method, s, r.quality.vertices, r.quality.tets, r.quality.min_dihedral_deg,
               r.quality.max_dihedral_deg, r.quality.max_rho, r.quality.min_sigma, ""};
       char note[300], spread[64] = "";
