@@ -35,6 +35,12 @@ add_test(NAME bench_refine.smoke COMMAND bench_refine)
 set_tests_properties(bench_refine.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
 add_test(NAME bench_refine.vertex_ratio.smoke COMMAND bench_refine --vertex-ratio 1.4,2)
 set_tests_properties(bench_refine.vertex_ratio.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
+# Issue 5's three targets together: a verdict row for each variant, down to the last input's retries.
+add_test(NAME bench_refine.targets.smoke COMMAND bench_refine --targets 1.4)
+set_tests_properties(bench_refine.targets.smoke PROPERTIES LABELS bench ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1
+  PASS_REGULAR_EXPRESSION "\\| sphere hull [^|]* \\| 1.4 \\| dihedral >= 10, 3 retries \\| [0-9]+ \\([0-9]+\\) \\|[^\n]*\\| (met|not met) \\|\n")
+add_test(NAME bench_refine.two_tables COMMAND bench_refine --targets 1.4 --vertex-ratio 1.4)
+set_tests_properties(bench_refine.two_tables PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "two tables: ask for one" ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)
 # Filters that match nothing are refused (exit 2, a message) rather than printing an empty table.
 add_test(NAME bench_refine.bad_input COMMAND bench_refine --input no-such-input)
 set_tests_properties(bench_refine.bad_input PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "--input: no input.s name contains" ENVIRONMENT SNOWGLOBE_BENCH_SMOKE=1)

@@ -3,12 +3,15 @@
 //
 //   bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--only NAME] [--input TEXT] [--no-tetgen] [--repeat N]
 //   bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]
+//   bench_refine --targets R1,R2,... [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--input TEXT] [--no-tetgen] [--repeat N]
 //
 // The second form is the vertex-count target of issue 5 (snow globe with distance
 // maximisation at most 0.85x the vertices of circumcentre insertion at the same rho_bar)
 // as a sweep over rho_bar: both strategies on each input at each bound, the ratio of
 // their vertices, and of their interior and boundary Steiner points apart; the floor every
 // strategy starts from (vertex_floor) and the interior points' spacing (interior_spacing).
+// The third checks the issue's three targets together (fewer vertices, angles, rate) for
+// the snow globe as it is, under the dihedral bound, and with retries: a verdict a cell.
 //
 // Inputs: a unit cube with 1,000 random interior points; the cube's corners refined to a
 // volume bound (TetGen's -a), and again to a circumradius bound (CGAL's cell size; TetGen
@@ -296,6 +299,77 @@ int vertex_ratio(const std::vector<double>& rhos, double sigma, double gamma, do
   return failures;
 }
 
+// The --targets table: issue 5's three targets for the snow globe (distance), checked
+// together on each input at each rho_bar -- at most 0.85x circumcentre insertion's
+// vertices at the same rho_bar; no dihedral angle below 10 degrees and none below
+// TetGen's minimum on the same input (tetgen -q R, its default mesh optimisation),
+// with no post-processing; at least 20,000 Steiner points per second (the median of
+// `repeat` runs, refinement time) -- for the snow globe as it is, with the dihedral
+// bound A, and with the bound and K retries. A target is a measurement here, not a
+// failure: the exit status counts only missed quality bounds and exhausted budgets.
+int targets(const std::vector<double>& rhos, double sigma, double angle, int retries, double gamma, double delta, int repeat,
+            bool tetgen, bool smoke, const std::string& input_filter) {
+  constexpr double kRatio = 0.85, kAngle = 10, kRate = 20000;
+  std::printf("Issue 5's targets for the snow globe (distance), together: vertices <= %.2fx circumcentre insertion's at the "
+              "same rho_bar; min dihedral >= %g deg and above tetgen -q R's (default optimisation) on the same input; "
+              ">= %.0f Steiner points/s (median of %d run%s)%s\n\n",
+              kRatio, kAngle, kRate, repeat, repeat > 1 ? "s" : "", smoke ? " (smoke inputs)" : "");
+  std::printf("| input | rho_bar | snow globe | vertices (circumcentre) | ratio | min dihedral (tetgen's) | Steiner/s | "
+              "<= 0.85x | dihedral | rate | all three |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  struct Variant {
+    double min_dihedral;
+    int dihedral_retries;
+  };
+  std::vector<Variant> variants{{0, 0}};
+  if (angle > 0) {
+    variants.push_back({angle, 0});
+    if (retries > 0) variants.push_back({angle, retries});
+  }
+  int failures = 0;
+  for (const Input& in : inputs(smoke)) {
+    if (in.name.find(input_filter) == std::string::npos) continue;
+    for (double rho : rhos) {
+      sc::Delaunay cdt;
+      cdt.insert_range(in.xyz);
+      const sr::RefineResult cc = sr::refine(cdt, row_params(in, sr::StrategyKind::Circumcenter, rho, sigma, 0, 0, gamma, delta));
+      if ((cc.quality.poor_rho && !in.small_angles) || cc.budget_exhausted) ++failures;
+      // TetGen has no circumradius bound; without it (or its run) only the 10 degrees count.
+      Row tg;
+      const bool have_tetgen = tetgen && in.max_radius == 0 && run_tetgen(in, rho, 0, true, tg);
+      char tetgen_min[32] = "no tetgen";
+      if (have_tetgen) std::snprintf(tetgen_min, sizeof tetgen_min, "%.2f", tg.min_dih);
+      for (const Variant& v : variants) {
+        sr::RefineResult r;
+        std::vector<double> rates;
+        for (int k = 0; k < repeat; ++k) {
+          sc::Delaunay dt;
+          dt.insert_range(in.xyz);
+          r = sr::refine(dt, row_params(in, sr::StrategyKind::SnowGlobeDistance, rho, sigma, v.min_dihedral, v.dihedral_retries,
+                                        gamma, delta));
+          rates.push_back(static_cast<double>(r.stats.steiner) / std::max(1e-9, r.stats.seconds));
+        }
+        if (((r.quality.poor_rho || r.quality.small_dihedral) && !in.small_angles) || r.budget_exhausted) ++failures;
+        const double rate = median(rates);
+        const double ratio = static_cast<double>(r.quality.vertices) / static_cast<double>(cc.quality.vertices);
+        const bool fewer = ratio <= kRatio;
+        const bool angles = r.quality.min_dihedral_deg >= kAngle && (!have_tetgen || r.quality.min_dihedral_deg > tg.min_dih);
+        const bool fast = rate >= kRate;
+        char name[64] = "as it is";
+        if (v.min_dihedral > 0)
+          std::snprintf(name, sizeof name, "dihedral >= %g%s", v.min_dihedral,
+                        v.dihedral_retries > 0 ? (", " + std::to_string(v.dihedral_retries) + " retries").c_str() : "");
+        auto verdict = [](bool met) { return met ? "met" : "not met"; };
+        std::printf("| %s | %g | %s | %zu (%zu) | %.3f | %.2f (%s) | %.0f | %s | %s | %s | %s |\n", in.name.c_str(), rho, name,
+                    r.quality.vertices, cc.quality.vertices, ratio, r.quality.min_dihedral_deg, tetgen_min, rate, verdict(fewer),
+                    verdict(angles), verdict(fast), verdict(fewer && angles && fast));
+        std::fflush(stdout);
+      }
+    }
+  }
+  return failures;
+}
+
 int run(int argc, char** argv) {
   const bool smoke = std::getenv("SNOWGLOBE_BENCH_SMOKE") != nullptr;
   const sr::RefineParams defaults;
@@ -304,7 +378,7 @@ int run(int argc, char** argv) {
   bool tetgen = true;
   int repeat = smoke ? 1 : 3;
   int retries = 3;  // --dihedral-retries
-  std::vector<double> ratio_rhos;
+  std::vector<double> ratio_rhos, target_rhos;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rho" && i + 1 < argc) rho = std::atof(argv[++i]);
@@ -317,14 +391,16 @@ int run(int argc, char** argv) {
     else if (a == "--no-tetgen") tetgen = false;
     else if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
     else if (a == "--dihedral-retries" && i + 1 < argc) retries = std::atoi(argv[++i]);
-    else if (a == "--vertex-ratio" && i + 1 < argc) {
+    else if ((a == "--vertex-ratio" || a == "--targets") && i + 1 < argc) {
       std::stringstream list(argv[++i]);
-      for (std::string item; std::getline(list, item, ',');) ratio_rhos.push_back(std::atof(item.c_str()));
+      for (std::string item; std::getline(list, item, ',');)
+        (a == "--targets" ? target_rhos : ratio_rhos).push_back(std::atof(item.c_str()));
     }
     else if (a.rfind("--benchmark", 0) == 0) continue;  // accepted for the common smoke command line
     else {
       std::fprintf(stderr, "usage: bench_refine [--rho R] [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--only STRATEGY] [--input TEXT] [--no-tetgen] [--repeat N]\n"
-                           "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]\n");
+                           "       bench_refine --vertex-ratio R1,R2,... [--sigma S] [--gamma G] [--delta D] [--input TEXT]\n"
+                           "       bench_refine --targets R1,R2,... [--sigma S] [--min-dihedral A] [--dihedral-retries K] [--gamma G] [--delta D] [--input TEXT] [--no-tetgen] [--repeat N]\n");
       return 2;
     }
   }
@@ -332,11 +408,16 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "bench_refine: --dihedral-retries: %d is not in [0, 16]\n", retries);
     return 2;
   }
-  for (double r : ratio_rhos)
-    if (!(r > 0.62)) {  // sqrt(6)/4 ~ 0.612: no tet meets a smaller bound
-      std::fprintf(stderr, "bench_refine: --vertex-ratio: bad rho_bar %g\n", r);
-      return 2;
-    }
+  for (const auto* list : {&ratio_rhos, &target_rhos})
+    for (double r : *list)
+      if (!(r > 0.62)) {  // sqrt(6)/4 ~ 0.612: no tet meets a smaller bound
+        std::fprintf(stderr, "bench_refine: %s: bad rho_bar %g\n", list == &ratio_rhos ? "--vertex-ratio" : "--targets", r);
+        return 2;
+      }
+  if (!ratio_rhos.empty() && !target_rhos.empty()) {
+    std::fprintf(stderr, "bench_refine: --vertex-ratio and --targets are two tables: ask for one\n");
+    return 2;
+  }
   if (repeat < 1) {
     std::fprintf(stderr, "bench_refine: --repeat: need at least 1 run, got %d\n", repeat);
     return 2;
@@ -364,6 +445,8 @@ int run(int argc, char** argv) {
     }
   }
   if (!ratio_rhos.empty()) return vertex_ratio(ratio_rhos, sigma, gamma, delta, smoke, input_filter) ? 1 : 0;
+  if (!target_rhos.empty())
+    return targets(target_rhos, sigma, angle, retries, gamma, delta, repeat, tetgen, smoke, input_filter) ? 1 : 0;
   std::printf("rho_bar %g, sigma_bar %g, dihedral bound %g deg (second rows), picking region min(R - %g l, %g R)%s; "
               "times: median of %d run%s\n\n",
               rho, sigma, angle, gamma, delta, smoke ? " (smoke inputs)" : "", repeat, repeat > 1 ? "s" : "");
