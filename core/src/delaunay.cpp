@@ -375,6 +375,23 @@ void Delaunay::conflict_region(const double* p, std::vector<TetId>& out, VertexI
   cavity_cache_ = {true, {p[0], p[1], p[2]}, static_cast<VertexId>(vertex_capacity()), topology_version()};
 }
 
+void Delaunay::conflict_boundary(const double* p, std::vector<CavityFacet>& out, VertexId hint) const {
+  out.clear();
+  const CavityCache& cc = cavity_cache_;
+  const bool same = cc.valid && cc.pid == static_cast<VertexId>(vertex_capacity()) && cc.version == topology_version() &&
+                    cc.point[0] == p[0] && cc.point[1] == p[1] && cc.point[2] == p[2];
+  if (!same) {
+    std::vector<TetId> cavity;
+    conflict_region(p, cavity, hint);
+    if (cavity.empty()) return;  // outside, or on a vertex
+  }
+  out.reserve(boundary_.size());
+  for (const BoundaryFacet& f : boundary_) {
+    const HalfFacet back = neighbors(tet_of(f.outer))[facet_of(f.outer)];  // the cavity tet's side
+    out.push_back({{f.a, f.b, f.c}, tet_of(back)});
+  }
+}
+
 void Delaunay::incident_tets(VertexId v, std::vector<TetId>& out) const {
   out.clear();
   if (!in_mesh(v)) return;

@@ -8,7 +8,6 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
-#include <unordered_set>
 
 namespace snowglobe::refine {
 
@@ -334,25 +333,15 @@ class OffCenterStrategy final : public SteinerStrategy {
 // 0, radians: a tet with a smaller angle is a sliver too), the smallest angle over the
 // bound. x makes no sliver when the result is >= 1; +inf when no such tet exists.
 double sliver_margin(const core::Delaunay& mesh, const double* x, double rho_bar, double sigma_bar, double min_dihedral,
-                     std::vector<TetId>& cavity, VertexId hint) {
-  cavity.clear();
-  mesh.conflict_region(x, cavity, hint);
-  std::unordered_set<TetId> in(cavity.begin(), cavity.end());
+                     std::vector<core::Delaunay::CavityFacet>& facets, VertexId hint) {
+  mesh.conflict_boundary(x, facets, hint);
   double worst = std::numeric_limits<double>::infinity();
-  for (TetId c : cavity) {
-    if (mesh.is_ghost(c)) continue;
-    const VertexId* v = mesh.vertices(c);
-    for (int f = 0; f < 4; ++f) {
-      const TetId u = core::tet_of(mesh.neighbors(c)[f]);
-      if (in.count(u)) continue;
-      const double* a = mesh.point(v[core::kFacetVertex[f][0]]);
-      const double* b = mesh.point(v[core::kFacetVertex[f][1]]);
-      const double* cc = mesh.point(v[core::kFacetVertex[f][2]]);
-      const TetQuality q = tet_quality(a, b, cc, x);
-      if (!(q.rho < rho_bar)) continue;
-      if (sigma_bar > 0) worst = std::min(worst, q.sigma / sigma_bar);
-      if (min_dihedral > 0) worst = std::min(worst, q.min_dihedral / min_dihedral);
-    }
+  for (const core::Delaunay::CavityFacet& g : facets) {
+    if (mesh.is_ghost(g.inside)) continue;
+    const TetQuality q = tet_quality(mesh.point(g.v[0]), mesh.point(g.v[1]), mesh.point(g.v[2]), x);
+    if (!(q.rho < rho_bar)) continue;
+    if (sigma_bar > 0) worst = std::min(worst, q.sigma / sigma_bar);
+    if (min_dihedral > 0) worst = std::min(worst, q.min_dihedral / min_dihedral);
   }
   return worst;
 }
@@ -392,7 +381,7 @@ class LiTengStrategy final : public SteinerStrategy {
 
  private:
   static constexpr int kTries = 16;
-  std::vector<TetId> cavity_;
+  std::vector<core::Delaunay::CavityFacet> cavity_;
 };
 
 // The facets g of x's cavity whose new tet (g, x) would be good by rho and sigma_bar but
@@ -405,30 +394,25 @@ class LiTengStrategy final : public SteinerStrategy {
 // O(cavity).
 std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const double* x, const RefineParams& params,
                                             double sigma, double cos_bound, double sin_bound, VertexId hint,
-                                            std::vector<TetId>& cavity) {
+                                            std::vector<core::Delaunay::CavityFacet>& facets) {
   constexpr double kWiden = 1.3;
   std::vector<KeyedRegion> out;
-  mesh.conflict_region(x, cavity, hint);
-  std::sort(cavity.begin(), cavity.end());
-  for (TetId c : cavity) {
-    if (mesh.is_ghost(c)) continue;
-    const VertexId* v = mesh.vertices(c);
-    for (int f = 0; f < 4; ++f) {
-      if (std::binary_search(cavity.begin(), cavity.end(), core::tet_of(mesh.neighbors(c)[f]))) continue;
-      const double* a = mesh.point(v[core::kFacetVertex[f][0]]);
-      const double* b = mesh.point(v[core::kFacetVertex[f][1]]);
-      const double* d = mesh.point(v[core::kFacetVertex[f][2]]);
-      if (!has_dihedral_below(a, b, d, x, cos_bound, sin_bound)) continue;  // (first: no atan2)
-      const TetQuality q = tet_quality(a, b, d, x);
-      if (!(q.rho < params.rho_bar) || !(q.sigma >= params.sigma_bar)) continue;  // poor anyway
-      auto fr = forbidden_region(a, b, d, params.rho_bar, sigma);  // (the problem's slab, at least)
-      if (!fr) continue;
-      const double off = std::fabs(fr->normal[0] * x[0] + fr->normal[1] * x[1] + fr->normal[2] * x[2] - fr->offset);
-      fr->half_width = std::max(fr->half_width, kWiden * off);
-      std::array<VertexId, 3> key = {v[core::kFacetVertex[f][0]], v[core::kFacetVertex[f][1]], v[core::kFacetVertex[f][2]]};
-      std::sort(key.begin(), key.end());
-      out.push_back({key, *fr});
-    }
+  mesh.conflict_boundary(x, facets, hint);
+  for (const core::Delaunay::CavityFacet& g : facets) {
+    if (mesh.is_ghost(g.inside)) continue;
+    const double* a = mesh.point(g.v[0]);
+    const double* b = mesh.point(g.v[1]);
+    const double* d = mesh.point(g.v[2]);
+    if (!has_dihedral_below(a, b, d, x, cos_bound, sin_bound)) continue;  // (first: no atan2)
+    const TetQuality q = tet_quality(a, b, d, x);
+    if (!(q.rho < params.rho_bar) || !(q.sigma >= params.sigma_bar)) continue;  // poor anyway
+    auto fr = forbidden_region(a, b, d, params.rho_bar, sigma);  // (the problem's slab, at least)
+    if (!fr) continue;
+    const double off = std::fabs(fr->normal[0] * x[0] + fr->normal[1] * x[1] + fr->normal[2] * x[2] - fr->offset);
+    fr->half_width = std::max(fr->half_width, kWiden * off);
+    std::array<VertexId, 3> key = g.v;
+    std::sort(key.begin(), key.end());
+    out.push_back({key, *fr});
   }
   return out;
 }
@@ -580,7 +564,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   }
 
   PlacementObjective objective_;
-  std::vector<TetId> cavity_;
+  std::vector<core::Delaunay::CavityFacet> cavity_;
 };
 
 }  // namespace

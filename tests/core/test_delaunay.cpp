@@ -251,8 +251,13 @@ TEST(Delaunay, QueriesAgreeWithBruteForce) {
       if (d < best_d) best_d = d, best = i;
     }
     ASSERT_EQ(dt.nearest_vertex(p), best);
-    // conflict region = tets whose circumsphere contains p (ghosts: beyond their facet)
+    // conflict region = tets whose circumsphere contains p (ghosts: beyond their facet);
+    // its boundary asked for first on even queries (a search of its own), after the
+    // region on odd ones (the region's search reused)
+    std::vector<sc::Delaunay::CavityFacet> boundary;
+    if (q % 2 == 0) dt.conflict_boundary(p, boundary);
     dt.conflict_region(p, region);
+    if (q % 2 == 1) dt.conflict_boundary(p, boundary);
     std::set<sc::TetId> got(region.begin(), region.end()), want;
     const auto pid = static_cast<sc::VertexId>(dt.vertex_capacity());
     for (sc::TetId t = 0; t < dt.tet_capacity(); ++t) {
@@ -268,6 +273,17 @@ TEST(Delaunay, QueriesAgreeWithBruteForce) {
       if (conflict) want.insert(t);
     }
     ASSERT_EQ(got, want) << "query " << q;
+    // its boundary: each facet of a conflicting tet whose neighbour does not conflict,
+    // in the tet's vertex order
+    std::multiset<std::pair<sc::TetId, std::array<sc::VertexId, 3>>> facets_got, facets_want;
+    for (const sc::Delaunay::CavityFacet& g : boundary) facets_got.insert({g.inside, g.v});
+    for (sc::TetId t : want) {
+      const sc::VertexId* v = dt.vertices(t);
+      for (int f = 0; f < 4; ++f)
+        if (!want.count(sc::tet_of(dt.neighbors(t)[f])))
+          facets_want.insert({t, {v[sc::kFacetVertex[f][0]], v[sc::kFacetVertex[f][1]], v[sc::kFacetVertex[f][2]]}});
+    }
+    ASSERT_EQ(facets_got, facets_want) << "query " << q;
     // locate: the located tet contains p, or p is beyond its hull facet
     const sc::Location loc = dt.locate(p);
     const sc::VertexId* v = dt.vertices(loc.tet);
@@ -355,7 +371,11 @@ TEST(Delaunay, InsertAfterConflictRegionReusesTheCavity) {
       double p[3];
       next_point(p);
       const long kind = dt.dimension() == 3 ? rng.integer(0, 4) : 4;
-      if (kind == 0) dt.conflict_region(p, region);  // then insert p: reused
+      if (kind == 0) {  // then insert p: reused (the boundary's query alone, or after the region's)
+        std::vector<sc::Delaunay::CavityFacet> boundary;
+        if (op % 3 != 1) dt.conflict_region(p, region);
+        if (op % 3 != 0) dt.conflict_boundary(p, boundary);
+      }
       if (kind == 1) {                              // another point's query in between
         dt.conflict_region(p, region);
         double q[3];

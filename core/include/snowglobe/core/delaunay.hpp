@@ -102,6 +102,15 @@ class Delaunay : public TetMesh {
   // reuses this search instead of walking and searching again, and so does asking again
   // for the same p (the same tets; their order may differ from a search from another hint).
   void conflict_region(const double* p, std::vector<TetId>& out, VertexId hint = kNone) const;
+  // A facet between p's conflict region and a tet outside it: the tet (v, p) is one an
+  // insertion of p would create.
+  struct CavityFacet {
+    std::array<VertexId, 3> v;  // in the order the cavity tet lists them (kFacetVertex)
+    TetId inside;               // that cavity tet (a ghost tet's facets hold kGhost, but one)
+  };
+  // Every such facet once. The same search as conflict_region, and the same reuse:
+  // asking for p's boundary and then its region (or inserting p) searches once. O(cavity).
+  void conflict_boundary(const double* p, std::vector<CavityFacet>& out, VertexId hint = kNone) const;
   // A vertex nearest to p (distance comparisons in double: among near-ties, any).
   VertexId nearest_vertex(const double* p, VertexId hint = kNone) const;
   // All tets incident to v, ghost tets included.
