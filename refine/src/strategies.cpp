@@ -398,6 +398,10 @@ std::vector<KeyedRegion> dihedral_offenders(const core::Delaunay& mesh, const do
   constexpr double kWiden = 1.3;
   std::vector<KeyedRegion> out;
   mesh.conflict_boundary(x, facets, hint);
+  // In the cavity tets' id order (each tet's facets in its own): the widened regions'
+  // order is the problem's, and a torus problem's approximate answer can depend on it.
+  std::stable_sort(facets.begin(), facets.end(),
+                   [](const core::Delaunay::CavityFacet& p, const core::Delaunay::CavityFacet& q) { return p.inside < q.inside; });
   for (const core::Delaunay::CavityFacet& g : facets) {
     if (mesh.is_ghost(g.inside)) continue;
     const double* a = mesh.point(g.v[0]);
