@@ -327,8 +327,10 @@ int targets(const std::vector<double>& rhos, double sigma, double angle, int ret
     if (retries > 0) variants.push_back({angle, retries});
   }
   int failures = 0;
+  std::string summary;  // where some variant meets all three
   for (const Input& in : inputs(smoke)) {
     if (in.name.find(input_filter) == std::string::npos) continue;
+    std::string met_at;
     for (double rho : rhos) {
       sc::Delaunay cdt;
       cdt.insert_range(in.xyz);
@@ -364,9 +366,16 @@ int targets(const std::vector<double>& rhos, double sigma, double angle, int ret
                     r.quality.vertices, cc.quality.vertices, ratio, r.quality.min_dihedral_deg, tetgen_min, rate, verdict(fewer),
                     verdict(angles), verdict(fast), verdict(fewer && angles && fast));
         std::fflush(stdout);
+        if (fewer && angles && fast) {
+          char at[64];
+          std::snprintf(at, sizeof at, "%s%g (%s)", met_at.empty() ? "" : ", ", rho, name);
+          met_at += at;
+        }
       }
     }
+    summary += "\n  " + in.name + ": " + (met_at.empty() ? std::string("at none of these rho_bar") : "at rho_bar " + met_at);
   }
+  std::printf("\nAll three targets met together:%s\n", summary.c_str());
   return failures;
 }
 

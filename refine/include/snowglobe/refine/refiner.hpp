@@ -74,7 +74,7 @@ struct RefineParams {
   // guarantee. In [0, 16]; 0: off. Cost: one cavity search per placement (the insertion
   // reuses it), a solve per retry. Measured (2026-12-24, rho_bar 1.4, 3 retries): at 10
   // degrees 7-8% fewer vertices on bench_refine's cube, graded and sphere inputs, 1.5%
-  // more on the boxes, and 21-28% fewer Steiner points per second; on the README example
+  // more on the boxes, and 21-26% fewer Steiner points per second; on the README example
   // 8,474 vertices instead of 9,048 at 10 degrees, 15,980 instead of 39,594 at 20 (and
   // faster).
   int dihedral_retries = 0;
