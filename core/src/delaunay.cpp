@@ -126,9 +126,7 @@ void Delaunay::try_initialize() {
 
 VertexId Delaunay::insert_vertex(VertexId v, TetId start) {
   const double* p = point(v);
-  const CavityCache& cc = cavity_cache_;
-  if (cc.valid && cc.pid == v && cc.version == topology_version() && cc.point[0] == p[0] && cc.point[1] == p[1] &&
-      cc.point[2] == p[2]) {
+  if (cavity_cached(p, v)) {
     // conflict_region found this point's cavity (it is no duplicate: that query stops
     // at a vertex), and nothing changed since.
     cavity_cache_.valid = false;
@@ -359,32 +357,31 @@ Location Delaunay::locate(const double* p, VertexId hint) const {
   return loc;
 }
 
+bool Delaunay::cavity_cached(const double* p, VertexId pid) const {
+  const CavityCache& cc = cavity_cache_;
+  return cc.valid && cc.pid == pid && cc.version == topology_version() && cc.point[0] == p[0] && cc.point[1] == p[1] &&
+         cc.point[2] == p[2];
+}
+
+bool Delaunay::search_conflict(const double* p, VertexId hint) const {
+  const auto pid = static_cast<VertexId>(vertex_capacity());
+  if (cavity_cached(p, pid)) return true;  // the same question since the last search, and nothing changed
+  const Location loc = locate(p, hint);
+  if (loc.tet == kNone || loc.vertex != kNone) return false;
+  find_cavity(loc.tet, p, pid);
+  clear_marks();
+  cavity_cache_ = {true, {p[0], p[1], p[2]}, pid, topology_version()};
+  return true;
+}
+
 void Delaunay::conflict_region(const double* p, std::vector<TetId>& out, VertexId hint) const {
   out.clear();
-  const CavityCache& cc = cavity_cache_;
-  if (cc.valid && cc.pid == static_cast<VertexId>(vertex_capacity()) && cc.version == topology_version() &&
-      cc.point[0] == p[0] && cc.point[1] == p[1] && cc.point[2] == p[2]) {
-    out = cavity_;  // the same question since the last search, and nothing changed
-    return;
-  }
-  const Location loc = locate(p, hint);
-  if (loc.tet == kNone || loc.vertex != kNone) return;
-  find_cavity(loc.tet, p, static_cast<VertexId>(vertex_capacity()));
-  out = cavity_;
-  clear_marks();
-  cavity_cache_ = {true, {p[0], p[1], p[2]}, static_cast<VertexId>(vertex_capacity()), topology_version()};
+  if (search_conflict(p, hint)) out = cavity_;
 }
 
 void Delaunay::conflict_boundary(const double* p, std::vector<CavityFacet>& out, VertexId hint) const {
   out.clear();
-  const CavityCache& cc = cavity_cache_;
-  const bool same = cc.valid && cc.pid == static_cast<VertexId>(vertex_capacity()) && cc.version == topology_version() &&
-                    cc.point[0] == p[0] && cc.point[1] == p[1] && cc.point[2] == p[2];
-  if (!same) {
-    std::vector<TetId> cavity;
-    conflict_region(p, cavity, hint);
-    if (cavity.empty()) return;  // outside, or on a vertex
-  }
+  if (!search_conflict(p, hint)) return;
   out.reserve(boundary_.size());
   for (const BoundaryFacet& f : boundary_) {
     const HalfFacet back = neighbors(tet_of(f.outer))[facet_of(f.outer)];  // the cavity tet's side

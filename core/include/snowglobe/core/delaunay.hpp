@@ -183,6 +183,11 @@ class Delaunay : public TetMesh {
   TetId walk(const double* p, TetId start, std::uint64_t& steps) const;
   bool in_conflict(TetId t, const double* p, VertexId pid) const;
   void find_cavity(TetId seed, const double* p, VertexId pid) const;
+  // Whether cavity_ and boundary_ hold the conflict region of p as vertex pid (CavityCache).
+  bool cavity_cached(const double* p, VertexId pid) const;
+  // p's conflict region into cavity_ and boundary_ (as the next vertex id), searched
+  // unless cached; false when p is a vertex or cannot be located.
+  bool search_conflict(const double* p, VertexId hint) const;
   void stellate(VertexId apex);
   void pair_apex_facets(std::span<const TetId> tets, VertexId apex);
   struct EdgeTable {
