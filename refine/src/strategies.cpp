@@ -371,7 +371,7 @@ class LiTengStrategy final : public SteinerStrategy {
       ++ctx.stats.liteng_tries;
       const core::Location loc = ctx.mesh.locate(x.data(), t.v[0]);
       if (loc.outside || loc.vertex != core::kNone) continue;
-      const double w = sliver_margin(ctx.mesh, x.data(), ctx.params.rho_bar, ctx.params.sigma_bar, min_dihedral, cavity_,
+      const double w = sliver_margin(ctx.mesh, x.data(), ctx.params.rho_bar, ctx.params.sigma_bar, min_dihedral, cavity_facets_,
                                      t.v[0]);
       if (w >= 1) return {x, Branch::PickingRandom};
       if (w > best_value) best_value = w, best.point = x;
@@ -381,7 +381,7 @@ class LiTengStrategy final : public SteinerStrategy {
 
  private:
   static constexpr int kTries = 16;
-  std::vector<core::Delaunay::CavityFacet> cavity_;
+  std::vector<core::Delaunay::CavityFacet> cavity_facets_;  // scratch for conflict_boundary
 };
 
 // The facets g of x's cavity whose new tet (g, x) would be good by rho and sigma_bar but
@@ -543,7 +543,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
     std::size_t best_count = std::numeric_limits<std::size_t>::max();
     for (int round = 0;; ++round) {
       const std::vector<KeyedRegion> found =
-          dihedral_offenders(ctx.mesh, point.data(), ctx.params, sigma, cos_bound, sin_bound, t.v[0], cavity_);
+          dihedral_offenders(ctx.mesh, point.data(), ctx.params, sigma, cos_bound, sin_bound, t.v[0], cavity_facets_);
       if (found.size() < best_count) best = point, best_count = found.size();
       if (round == 0 && !found.empty()) ++st.dihedral_offending;
       if (found.empty()) {
@@ -568,7 +568,7 @@ class SnowGlobeStrategy final : public SteinerStrategy {
   }
 
   PlacementObjective objective_;
-  std::vector<core::Delaunay::CavityFacet> cavity_;
+  std::vector<core::Delaunay::CavityFacet> cavity_facets_;  // scratch for conflict_boundary
 };
 
 }  // namespace
